@@ -1,0 +1,28 @@
+# The README's two commands: `make run` and `make test`. Both create .venv on first use.
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	# torch 2.13.0 first: it is the CPU build on this machine's disk; any other spec
+	# could pull a multi-GB CUDA build.
+	$(BIN)/python -m pip install --quiet torch==2.13.0
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/racer $(ARGS)
+
+test: $(STAMP)
+	$(BIN)/ruff check racer tests
+	$(BIN)/pytest
+
+bench: $(STAMP)
+	$(BIN)/racer bench sim
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -1,0 +1,82 @@
+"""The car's numbers: dynamics, body, sensors and scoring, as the paper's game has them.
+
+Units: px, ticks (1 tick = 0.025 s), degrees counter-clockwise from +x, y up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from racer.errors import ConfigError
+
+CAR_RADIUS = 30.0
+"""A car whose centre comes closer than this to a wall has crashed (px)."""
+
+CHECKPOINT_RADIUS = 120.0
+"""The next checkpoint counts once the car's centre is closer than this to it (px)."""
+
+RAY_ENDS = np.array(
+    [(25.0, 140.0), (190.0, 100.0), (300.0, 0.0), (190.0, -100.0), (25.0, -140.0)]
+)
+"""The 5 ray ends in the car's frame as (forward, left) px, ordered left to right as the
+driver sees them; the original game's order and signs, so its saved networks drive here."""
+
+RAY_LENGTHS = np.hypot(RAY_ENDS[:, 0], RAY_ENDS[:, 1])
+MAX_RAY_LENGTH = float(RAY_LENGTHS.max())
+N_RAYS = len(RAY_ENDS)
+OBS_SIZE = N_RAYS + 1
+"""Observation: the 5 readings in [0, 1] and speed / max_speed."""
+
+
+@dataclass(frozen=True)
+class CarParams:
+    """Dynamics of one car; per tick:
+    ``speed = min(speed + acceleration * throttle, max_speed) * friction``,
+    ``angle += rotation_speed * steer``, then move ``speed`` px along ``angle``.
+    """
+
+    acceleration: float = 1.0
+    """Speed gained per tick at full throttle, before friction (px/tick per tick)."""
+    friction: float = 0.95
+    """Share of the speed kept each tick, in (0, 1)."""
+    max_speed: float = 30.0
+    """Cap on the speed before friction (px/tick)."""
+    rotation_speed: float = 4.0
+    """Turn per tick at full steer (degrees)."""
+
+    def __post_init__(self) -> None:
+        limits = {
+            "acceleration": (0.0, 2 * CAR_RADIUS),
+            "friction": (0.0, 1.0),
+            "max_speed": (0.0, 2 * CAR_RADIUS),
+            "rotation_speed": (0.0, 180.0),
+        }
+        for name, (lo, hi) in limits.items():
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value) or not lo < value <= hi:
+                # A step longer than the car's diameter could jump a wall unseen.
+                raise ConfigError(f"car: {name} = {value!r}; allowed: a number in ({lo}, {hi}]")
+        if self.friction >= 1.0:
+            raise ConfigError(f"car: friction = {self.friction!r}; allowed: a number in (0, 1)")
+
+    @property
+    def top_speed(self) -> float:
+        """The fixed point of the speed at full throttle (px/tick): 19 with the defaults."""
+        return min(self.friction * self.acceleration / (1 - self.friction),
+                   self.max_speed * self.friction)
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "car") -> CarParams:
+        allowed = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise ConfigError(
+                f"{source}: unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}"
+            )
+        return cls(**{k: float(v) if isinstance(v, int) else v for k, v in data.items()})

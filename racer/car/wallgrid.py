@@ -1,0 +1,96 @@
+"""A uniform grid over a track's walls: for each cell, every wall segment a ray or the car's
+body could touch from anywhere in that cell. A tick then tests a car against a few dozen
+nearby segments, so its cost does not grow with the length of the track."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from racer.car.params import MAX_RAY_LENGTH
+
+CELL_SIZE = 128.0
+"""Grid cell edge (px)."""
+
+FAR = 1.0e9
+"""The padding segment lies this far away: no ray or car ever reaches it."""
+
+
+@dataclass(frozen=True, eq=False)
+class WallGrid:
+    """Wall segments bucketed by grid cell.
+
+    segments:   (M + 1, 4) float64, rows (x0, y0, x1, y1) px; row M is a far-away pad.
+    cell_start: (C + 1,) int64, segments of cell c are cell_segs[cell_start[c]:cell_start[c+1]].
+    cell_segs:  (nnz,) int64 indices into segments, ascending within a cell.
+    padded:     (C, S) int64, the same lists padded with M, for the vectorized numpy path.
+    origin (x, y) px of cell (0, 0)'s corner, cell size px, nx by ny cells (C = nx * ny).
+    """
+
+    segments: np.ndarray
+    cell_start: np.ndarray
+    cell_segs: np.ndarray
+    padded: np.ndarray
+    origin_x: float
+    origin_y: float
+    cell: float
+    nx: int
+    ny: int
+
+    @classmethod
+    def build(cls, walls: np.ndarray, reach: float = MAX_RAY_LENGTH,
+              cell: float = CELL_SIZE) -> WallGrid:
+        """walls: (M, 2, 2) px. reach: the farthest a query looks from a car (px)."""
+        walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+        m = len(walls)
+        # Anything within `reach` of a point in the cell is within this of the cell's centre.
+        radius = reach + cell * math.sqrt(0.5)
+        lo = walls.reshape(-1, 2, 2).min(axis=1) - radius
+        hi = walls.reshape(-1, 2, 2).max(axis=1) + radius
+        origin = lo.min(axis=0)
+        nx, ny = (np.floor((hi.max(axis=0) - origin) / cell).astype(np.int64) + 1).tolist()
+
+        c0 = np.floor((lo - origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+        span = c1 - c0 + 1
+        per_seg = span[:, 0] * span[:, 1]
+        seg = np.repeat(np.arange(m), per_seg)
+        k = np.arange(len(seg)) - np.repeat(np.cumsum(per_seg) - per_seg, per_seg)
+        cx = c0[seg, 0] + k % span[seg, 0]
+        cy = c0[seg, 1] + k // span[seg, 0]
+
+        centre_x = origin[0] + (cx + 0.5) * cell
+        centre_y = origin[1] + (cy + 0.5) * cell
+        keep = point_segment_distance(centre_x, centre_y, walls[seg]) <= radius
+        seg, cell_id = seg[keep], (cy * nx + cx)[keep]
+
+        order = np.lexsort((seg, cell_id))
+        seg, cell_id = seg[order], cell_id[order]
+        counts = np.bincount(cell_id, minlength=nx * ny)
+        cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
+        np.cumsum(counts, out=cell_start[1:])
+        padded = np.full((nx * ny, max(1, int(counts.max(initial=0)))), m, dtype=np.int64)
+        padded[cell_id, np.arange(len(seg)) - cell_start[cell_id]] = seg
+
+        segments = np.vstack([walls, [[FAR, FAR, FAR, FAR + 1.0]]])
+        return cls(segments, cell_start, seg.astype(np.int64), padded,
+                   float(origin[0]), float(origin[1]), float(cell), int(nx), int(ny))
+
+    def cell_of(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(N,) flat cell index of each point, clamped to the grid."""
+        cx = np.clip(((x - self.origin_x) / self.cell).astype(np.int64), 0, self.nx - 1)
+        cy = np.clip(((y - self.origin_y) / self.cell).astype(np.int64), 0, self.ny - 1)
+        return cy * self.nx + cx
+
+
+def point_segment_distance(px: np.ndarray, py: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Distance (px) from points (px, py) to segments seg[..., (x0, y0, x1, y1)], broadcast."""
+    ax, ay = seg[..., 0], seg[..., 1]
+    ex, ey = seg[..., 2] - ax, seg[..., 3] - ay
+    wx, wy = px - ax, py - ay
+    length2 = ex * ex + ey * ey
+    u = np.clip((wx * ex + wy * ey) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+    dx, dy = wx - u * ex, wy - u * ey
+    return np.sqrt(dx * dx + dy * dy)

@@ -1,0 +1,158 @@
+"""World: N cars on one Track, advanced one fixed tick at a time, with checkpoint scoring.
+
+Units and frames: positions in px, x right and y up; angles in degrees counter-clockwise
+from +x; speed in px per tick; 1 tick = 1/40 s; an episode lasts at most 1200 ticks (30 s).
+
+State, arrays over cars (N,): ``x``, ``y``, ``angle``, ``speed`` float64, ``alive`` bool,
+``score`` int64 (checkpoints reached, in order, counted round lap after lap); ``tick`` int.
+Actions (N, 2): steer in [-1, 1] (positive turns left), throttle in [0, 1]; finite values
+outside are clipped, NaN or infinity raises ActionError. Observation (N, 6) float32: the 5
+ray readings, left to right, and speed / max_speed.
+
+Each car starts at the track's spawn (checkpoint 0) facing checkpoint 1; its next
+checkpoint is ``(score + 1) % K``. A car closer than 30 px to a wall has crashed: it stops
+and stays out until ``reset``. Same track, same actions: same rollout, bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from racer.car import fast
+from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, OBS_SIZE, CarParams
+from racer.car.physics import move_cars
+from racer.car.sensors import read_sensors, wall_clearance
+from racer.car.wallgrid import WallGrid
+from racer.errors import ActionError
+
+TICKS_PER_SECOND = 40
+EPISODE_TICKS = 1200
+
+
+class StepResult(NamedTuple):
+    """What one tick did. obs (N, 6) float32; gained (N,) int64 checkpoints reached this
+    tick; crashed (N,) bool, cars that crashed this tick; done: all crashed or time is up."""
+
+    obs: np.ndarray
+    gained: np.ndarray
+    crashed: np.ndarray
+    done: bool
+
+
+class World:
+    """N cars on one track. ``backend``: "numba" (compiled tick), "numpy", or "auto"."""
+
+    def __init__(self, track, n_cars: int, params: CarParams | Sequence[CarParams] | None = None,
+                 *, max_ticks: int = EPISODE_TICKS, backend: str = "auto") -> None:
+        if n_cars < 1:
+            raise ValueError(f"n_cars must be at least 1, got {n_cars}")
+        if backend == "auto":
+            backend = "numba" if fast.AVAILABLE else "numpy"
+        if backend not in ("numba", "numpy") or (backend == "numba" and not fast.AVAILABLE):
+            raise ValueError(f"backend {backend!r} is not available")
+        self.backend = backend
+        self.n_cars = n_cars
+        self.max_ticks = max_ticks
+        self.params = _params_array(params, n_cars)
+        self._state = np.zeros((4, n_cars))
+        self.x, self.y, self.angle, self.speed = self._state
+        self.alive = np.ones(n_cars, dtype=bool)
+        self.score = np.zeros(n_cars, dtype=np.int64)
+        self.tick = 0
+        self.reset(track)
+
+    def reset(self, track=None) -> np.ndarray:
+        """Every car back to the spawn at rest, alive, score 0; optionally on a new track.
+        Returns the first observation (N, 6)."""
+        if track is not None:
+            self.track = track
+            self.grid = WallGrid.build(track.walls)
+            self.checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
+            g = self.grid
+            self._grid_meta = np.array([g.origin_x, g.origin_y, g.cell, g.nx, g.ny], float)
+        sx, sy, sa = self.track.spawn
+        self._state[:] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
+        self.alive[:] = True
+        self.score[:] = 0
+        self.tick = 0
+        self._obs = np.zeros((self.n_cars, OBS_SIZE), dtype=np.float32)
+        self._obs[:, :5] = read_sensors(self.grid, self.x, self.y, self.angle)
+        return self._obs.copy()
+
+    def observe(self) -> np.ndarray:
+        """(N, 6) float32: the 5 readings in [0, 1], left to right, and speed / max_speed."""
+        return self._obs.copy()
+
+    @property
+    def next_checkpoint_distance(self) -> np.ndarray:
+        """(N,) px from each car to the checkpoint it must reach next: the score's tie-break."""
+        nxt = self.checkpoints[(self.score + 1) % len(self.checkpoints)]
+        return np.hypot(nxt[:, 0] - self.x, nxt[:, 1] - self.y)
+
+    def step(self, actions: np.ndarray) -> StepResult:
+        """Advance every car one tick under actions (N, 2): steer, throttle."""
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.n_cars, 2):
+            raise ActionError(
+                f"actions: shape {actions.shape}; expected ({self.n_cars}, 2): steer, throttle"
+            )
+        obs = self._obs.copy()
+        gained = np.zeros(self.n_cars, dtype=np.int64)
+        crashed = np.zeros(self.n_cars, dtype=bool)
+        if self.backend == "numba":
+            g = self.grid
+            n_alive = fast.tick(self._state, self.alive, self.score, self.params,
+                                np.ascontiguousarray(actions), g.segments, g.cell_start,
+                                g.cell_segs, self._grid_meta, self.checkpoints, obs, gained,
+                                crashed)
+            if n_alive < 0:
+                _raise_bad_action(actions, -n_alive - 1)
+        else:
+            n_alive = self._tick_numpy(actions, obs, gained, crashed)
+        self._obs = obs
+        self.tick += 1
+        done = n_alive == 0 or self.tick >= self.max_ticks
+        return StepResult(obs.copy(), gained, crashed, done)
+
+    def _tick_numpy(self, actions: np.ndarray, obs: np.ndarray, gained: np.ndarray,
+                    crashed: np.ndarray) -> int:
+        finite = np.isfinite(actions).all(axis=1)
+        if not finite.all():
+            _raise_bad_action(actions, int(np.argmin(finite)))
+        was_alive = self.alive.copy()
+        steer = np.clip(actions[:, 0], -1.0, 1.0)
+        throttle = np.clip(actions[:, 1], 0.0, 1.0)
+        move_cars(self.x, self.y, self.angle, self.speed, self.alive, steer, throttle,
+                  self.params)
+        crashed[:] = was_alive & (wall_clearance(self.grid, self.x, self.y) < CAR_RADIUS)
+        self.alive &= ~crashed
+        self.speed[crashed] = 0.0
+        reached = self.alive & (self.next_checkpoint_distance < CHECKPOINT_RADIUS)
+        self.score += reached
+        gained[:] = reached
+        readings = read_sensors(self.grid, self.x, self.y, self.angle)
+        obs[was_alive, :5] = readings[was_alive]
+        obs[was_alive, 5] = self.speed[was_alive] / self.params[2, was_alive]
+        return int(self.alive.sum())
+
+
+def _params_array(params: CarParams | Sequence[CarParams] | None, n: int) -> np.ndarray:
+    """(4, N) float64: acceleration, friction, max_speed, rotation_speed per car."""
+    if params is None:
+        params = CarParams()
+    if isinstance(params, CarParams):
+        params = [params] * n
+    if len(params) != n:
+        raise ValueError(f"{len(params)} car params for {n} cars")
+    rows = [(p.acceleration, p.friction, p.max_speed, p.rotation_speed) for p in params]
+    return np.ascontiguousarray(np.array(rows, dtype=np.float64).T)
+
+
+def _raise_bad_action(actions: np.ndarray, row: int) -> None:
+    raise ActionError(
+        f"actions: row {row} is {actions[row].tolist()}; steer and throttle must be finite "
+        "numbers (steer in [-1, 1], throttle in [0, 1]; finite values outside are clipped)"
+    )
