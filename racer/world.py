@@ -4,7 +4,8 @@ Units and frames: positions in px, x right and y up; angles in degrees counter-c
 from +x; speed in px per tick; 1 tick = 1/40 s; an episode lasts at most 1200 ticks (30 s).
 
 State, arrays over cars (N,): ``x``, ``y``, ``angle``, ``speed`` float64, ``alive`` bool,
-``score`` int64 (checkpoints reached, in order, counted round lap after lap); ``tick`` int.
+``score`` int64 (checkpoints reached, in order, counted round lap after lap); ints
+``tick`` and ``n_alive``.
 Actions (N, 2): steer in [-1, 1] (positive turns left), throttle in [0, 1]; finite values
 outside are clipped, NaN or infinity raises ActionError. Observation (N, 6) float32: the 5
 ray readings, left to right, and speed / max_speed.
@@ -62,6 +63,7 @@ class World:
         self.alive = np.ones(n_cars, dtype=bool)
         self.score = np.zeros(n_cars, dtype=np.int64)
         self.tick = 0
+        self.n_alive = n_cars
         self.reset(track)
 
     def reset(self, track=None) -> np.ndarray:
@@ -78,8 +80,14 @@ class World:
         self.alive[:] = True
         self.score[:] = 0
         self.tick = 0
+        self.n_alive = self.n_cars
         self._obs = np.zeros((self.n_cars, OBS_SIZE), dtype=np.float32)
-        self._obs[:, :5] = read_sensors(self.grid, self.x, self.y, self.angle)
+        if self.backend == "numba":
+            g = self.grid
+            fast.sense(self._state, self.params, g.segments, g.cell_start, g.cell_segs,
+                       self._grid_meta, self._obs)
+        else:
+            self._obs[:, :5] = read_sensors(self.grid, self.x, self.y, self.angle)
         return self._obs.copy()
 
     def observe(self) -> np.ndarray:
@@ -113,6 +121,7 @@ class World:
         else:
             n_alive = self._tick_numpy(actions, obs, gained, crashed)
         self._obs = obs
+        self.n_alive = n_alive
         self.tick += 1
         done = n_alive == 0 or self.tick >= self.max_ticks
         return StepResult(obs.copy(), gained, crashed, done)

@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, RAY_ENDS
+from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, MAX_RAY_LENGTH, RAY_ENDS, RAY_LENGTHS
 
 try:
     if os.environ.get("RACER_NO_NUMBA"):
@@ -22,6 +22,72 @@ AVAILABLE = njit is not None
 
 _DEG = math.pi / 180.0
 _RAYS = np.ascontiguousarray(RAY_ENDS)
+_RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
+_MAX_RAY = MAX_RAY_LENGTH
+
+
+def _cell_range(x, y, cell_start, grid):  # pragma: no cover - runs compiled
+    """The slice of cell_segs listing the segments near (x, y)."""
+    nx, ny = int(grid[3]), int(grid[4])
+    cx = min(max(int((x - grid[0]) / grid[2]), 0), nx - 1)
+    cy = min(max(int((y - grid[1]) / grid[2]), 0), ny - 1)
+    c = cy * nx + cx
+    return cell_start[c], cell_start[c + 1]
+
+
+def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # pragma: no cover
+    """One pass over the segments near a car at (x, y) facing rad: writes its 5 readings
+    to obs[i, :5] and returns its clearance, the distance (px) to the nearest wall.
+    scratch: (3, 5) float64 work space."""
+    cos_a, sin_a = math.cos(rad), math.sin(rad)
+    n_rays = _RAYS.shape[0]
+    rdx, rdy, best = scratch[0], scratch[1], scratch[2]
+    for r in range(n_rays):
+        best[r] = 1.0
+        rdx[r] = _RAYS[r, 0] * cos_a - _RAYS[r, 1] * sin_a
+        rdy[r] = _RAYS[r, 0] * sin_a + _RAYS[r, 1] * cos_a
+    clearance = np.inf
+    for k in range(first, last):
+        j = cell_segs[k]
+        ax, ay = segments[j, 0], segments[j, 1]
+        ex, ey = segments[j, 2] - ax, segments[j, 3] - ay
+        wx, wy = x - ax, y - ay
+        length2 = ex * ex + ey * ey
+        u = (wx * ex + wy * ey) / (length2 if length2 > 0.0 else 1.0)
+        u = min(max(u, 0.0), 1.0)
+        dx, dy = wx - u * ex, wy - u * ey
+        distance = math.sqrt(dx * dx + dy * dy)
+        clearance = min(clearance, distance)
+        if distance > _MAX_RAY:
+            continue
+        px, py = -wx, -wy  # the segment's start as seen from the car
+        if px * cos_a + py * sin_a < 0.0 and (px + ex) * cos_a + (py + ey) * sin_a < 0.0:
+            continue  # wholly behind the car: every ray points forward
+        for r in range(n_rays):
+            if distance > _RAY_LENGTHS[r] * best[r]:
+                continue  # no nearer hit possible on this ray
+            den = rdx[r] * ey - rdy[r] * ex
+            if den == 0.0:
+                continue
+            t = (px * ey - py * ex) / den
+            if t < 0.0 or t > best[r]:
+                continue
+            v = (px * rdy[r] - py * rdx[r]) / den
+            if 0.0 <= v <= 1.0:
+                best[r] = t
+    for r in range(n_rays):
+        obs[i, r] = best[r]
+    return clearance
+
+
+def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma: no cover
+    """obs (N, 6) for every car where it stands: readings and speed / max_speed."""
+    scratch = np.empty((3, _RAYS.shape[0]))
+    for i in range(state.shape[1]):
+        x, y = state[0, i], state[1, i]
+        first, last = _cell_range(x, y, cell_start, grid)
+        _scan(i, x, y, state[2, i] * _DEG, first, last, segments, cell_segs, obs, scratch)
+        obs[i, 5] = state[3, i] / params[2, i]
 
 
 def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs, grid,
@@ -32,9 +98,8 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
     for i in range(n):
         if not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
             return -(i + 1)
-    ox, oy, size = grid[0], grid[1], grid[2]
-    nx, ny = int(grid[3]), int(grid[4])
     k_count = checkpoints.shape[0]
+    scratch = np.empty((3, _RAYS.shape[0]))
     n_alive = 0
     for i in range(n):
         gained[i] = 0
@@ -49,23 +114,10 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
         x = state[0, i] + speed * math.cos(rad)
         y = state[1, i] + speed * math.sin(rad)
 
-        cx = min(max(int((x - ox) / size), 0), nx - 1)
-        cy = min(max(int((y - oy) / size), 0), ny - 1)
-        c = cy * nx + cx
-        first, last = cell_start[c], cell_start[c + 1]
+        first, last = _cell_range(x, y, cell_start, grid)
 
-        clearance = np.inf
-        for k in range(first, last):
-            j = cell_segs[k]
-            ax, ay = segments[j, 0], segments[j, 1]
-            ex, ey = segments[j, 2] - ax, segments[j, 3] - ay
-            wx, wy = x - ax, y - ay
-            length2 = ex * ex + ey * ey
-            u = (wx * ex + wy * ey) / (length2 if length2 > 0.0 else 1.0)
-            u = min(max(u, 0.0), 1.0)
-            dx, dy = wx - u * ex, wy - u * ey
-            clearance = min(clearance, math.sqrt(dx * dx + dy * dy))
-
+        clearance = _scan(i, x, y, rad, first, last, segments, cell_segs, obs,
+                          scratch)
         if clearance < CAR_RADIUS:
             alive[i] = False
             crashed[i] = True
@@ -78,28 +130,55 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
                 score[i] += 1
                 gained[i] = 1
         state[0, i], state[1, i], state[2, i], state[3, i] = x, y, angle, speed
-
-        cos_a, sin_a = math.cos(rad), math.sin(rad)
-        for r in range(_RAYS.shape[0]):
-            rdx = _RAYS[r, 0] * cos_a - _RAYS[r, 1] * sin_a
-            rdy = _RAYS[r, 0] * sin_a + _RAYS[r, 1] * cos_a
-            best = 1.0
-            for k in range(first, last):
-                j = cell_segs[k]
-                ax, ay = segments[j, 0] - x, segments[j, 1] - y
-                ex, ey = segments[j, 2] - segments[j, 0], segments[j, 3] - segments[j, 1]
-                den = rdx * ey - rdy * ex
-                if den == 0.0:
-                    continue
-                t = (ax * ey - ay * ex) / den
-                if t < 0.0 or t > best:
-                    continue
-                u = (ax * rdy - ay * rdx) / den
-                if 0.0 <= u <= 1.0:
-                    best = t
-            obs[i, r] = best
         obs[i, 5] = speed / params[2, i]
     return n_alive
 
 
-tick = njit(cache=True, nogil=True)(_tick) if AVAILABLE else None
+if AVAILABLE:
+    _compile = njit(cache=True, nogil=True)
+    _cell_range = _compile(_cell_range)
+    _scan = _compile(_scan)
+    sense = _compile(_sense)
+    tick = _compile(_tick)
+else:
+    sense = tick = None
+
+
+def _grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover
+    """The compiled WallGrid.build: (cell_start (C+1,), cell_segs) for walls (M, 4), the
+    segments within radius of each cell's centre, ascending within a cell."""
+    m = walls.shape[0]
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for fill in range(2):
+        if fill:
+            cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
+            for c in range(nx * ny):
+                cell_start[c + 1] = cell_start[c] + counts[c]
+            cell_segs = np.empty(cell_start[nx * ny], dtype=np.int64)
+            cursor = cell_start[:-1].copy()
+        for j in range(m):
+            ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
+            cx0 = int(math.floor((min(ax, bx) - radius - origin_x) / size))
+            cx1 = int(math.floor((max(ax, bx) + radius - origin_x) / size))
+            cy0 = int(math.floor((min(ay, by) - radius - origin_y) / size))
+            cy1 = int(math.floor((max(ay, by) + radius - origin_y) / size))
+            ex, ey = bx - ax, by - ay
+            length2 = ex * ex + ey * ey
+            for cy in range(cy0, cy1 + 1):
+                for cx in range(cx0, cx1 + 1):
+                    wx = origin_x + (cx + 0.5) * size - ax
+                    wy = origin_y + (cy + 0.5) * size - ay
+                    u = (wx * ex + wy * ey) / (length2 if length2 > 0.0 else 1.0)
+                    u = min(max(u, 0.0), 1.0)
+                    dx, dy = wx - u * ex, wy - u * ey
+                    if math.sqrt(dx * dx + dy * dy) <= radius:
+                        c = cy * nx + cx
+                        if fill:
+                            cell_segs[cursor[c]] = j
+                            cursor[c] += 1
+                        else:
+                            counts[c] += 1
+    return cell_start, cell_segs
+
+
+grid_lists = _compile(_grid_lists) if AVAILABLE else None

@@ -4,11 +4,13 @@ nearby segments, so its cost does not grow with the length of the track."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from racer.car import fast
 from racer.car.params import MAX_RAY_LENGTH
 
 CELL_SIZE = 128.0
@@ -18,7 +20,7 @@ FAR = 1.0e9
 """The padding segment lies this far away: no ray or car ever reaches it."""
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)
 class WallGrid:
     """Wall segments bucketed by grid cell.
 
@@ -32,7 +34,6 @@ class WallGrid:
     segments: np.ndarray
     cell_start: np.ndarray
     cell_segs: np.ndarray
-    padded: np.ndarray
     origin_x: float
     origin_y: float
     cell: float
@@ -52,31 +53,25 @@ class WallGrid:
         origin = lo.min(axis=0)
         nx, ny = (np.floor((hi.max(axis=0) - origin) / cell).astype(np.int64) + 1).tolist()
 
-        c0 = np.floor((lo - origin) / cell).astype(np.int64)
-        c1 = np.floor((hi - origin) / cell).astype(np.int64)
-        span = c1 - c0 + 1
-        per_seg = span[:, 0] * span[:, 1]
-        seg = np.repeat(np.arange(m), per_seg)
-        k = np.arange(len(seg)) - np.repeat(np.cumsum(per_seg) - per_seg, per_seg)
-        cx = c0[seg, 0] + k % span[seg, 0]
-        cy = c0[seg, 1] + k // span[seg, 0]
-
-        centre_x = origin[0] + (cx + 0.5) * cell
-        centre_y = origin[1] + (cy + 0.5) * cell
-        keep = point_segment_distance(centre_x, centre_y, walls[seg]) <= radius
-        seg, cell_id = seg[keep], (cy * nx + cx)[keep]
-
-        order = np.lexsort((seg, cell_id))
-        seg, cell_id = seg[order], cell_id[order]
-        counts = np.bincount(cell_id, minlength=nx * ny)
-        cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
-        np.cumsum(counts, out=cell_start[1:])
-        padded = np.full((nx * ny, max(1, int(counts.max(initial=0)))), m, dtype=np.int64)
-        padded[cell_id, np.arange(len(seg)) - cell_start[cell_id]] = seg
-
+        if fast.AVAILABLE:
+            cell_start, cell_segs = fast.grid_lists(walls, float(origin[0]), float(origin[1]),
+                                                    float(cell), nx, ny, radius)
+        else:
+            cell_start, cell_segs = _grid_lists(walls, origin, cell, nx, ny, lo, hi, radius)
         segments = np.vstack([walls, [[FAR, FAR, FAR, FAR + 1.0]]])
-        return cls(segments, cell_start, seg.astype(np.int64), padded,
-                   float(origin[0]), float(origin[1]), float(cell), int(nx), int(ny))
+        return cls(segments, cell_start, cell_segs, float(origin[0]), float(origin[1]),
+                   float(cell), int(nx), int(ny))
+
+    @functools.cached_property
+    def padded(self) -> np.ndarray:
+        """(C, S) int64: each cell's list padded with the far segment's index, for numpy."""
+        counts = np.diff(self.cell_start)
+        cell_id = np.repeat(np.arange(len(counts)), counts)
+        rank = np.arange(len(self.cell_segs)) - self.cell_start[cell_id]
+        padded = np.full((len(counts), max(1, int(counts.max(initial=0)))),
+                         len(self.segments) - 1, dtype=np.int64)
+        padded[cell_id, rank] = self.cell_segs
+        return padded
 
     def cell_of(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """(N,) flat cell index of each point, clamped to the grid."""
@@ -94,3 +89,25 @@ def point_segment_distance(px: np.ndarray, py: np.ndarray, seg: np.ndarray) -> n
     u = np.clip((wx * ex + wy * ey) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
     dx, dy = wx - u * ex, wy - u * ey
     return np.sqrt(dx * dx + dy * dy)
+
+
+def _grid_lists(walls: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int,
+                lo: np.ndarray, hi: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy WallGrid.build: (cell_start (C+1,), cell_segs), as fast.grid_lists."""
+    c0 = np.floor((lo - origin) / cell).astype(np.int64)
+    c1 = np.floor((hi - origin) / cell).astype(np.int64)
+    span = c1 - c0 + 1
+    per_seg = span[:, 0] * span[:, 1]
+    seg = np.repeat(np.arange(len(walls)), per_seg)
+    k = np.arange(len(seg)) - np.repeat(np.cumsum(per_seg) - per_seg, per_seg)
+    cx = c0[seg, 0] + k % span[seg, 0]
+    cy = c0[seg, 1] + k // span[seg, 0]
+    centre_x = origin[0] + (cx + 0.5) * cell
+    centre_y = origin[1] + (cy + 0.5) * cell
+    keep = point_segment_distance(centre_x, centre_y, walls[seg]) <= radius
+    seg, cell_id = seg[keep], (cy * nx + cx)[keep]
+    order = np.lexsort((seg, cell_id))
+    counts = np.bincount(cell_id, minlength=nx * ny)
+    cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
+    np.cumsum(counts, out=cell_start[1:])
+    return cell_start, seg[order].astype(np.int64)

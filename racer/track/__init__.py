@@ -1,0 +1,20 @@
+"""Tracks: tile pieces, the 5 x 3 grid's loops, Track geometry and its file formats.
+
+``generate_track(seed)`` builds a random closed tile track; ``Track.load`` / ``Track.save``
+read and write our JSON; ``Track.from_gates_csv`` reads the original game's gate CSV.
+"""
+
+from racer.track.layouts import all_loops, canonical_loop
+from racer.track.pieces import HALF_WIDTH, ROAD_WIDTH, TILE
+from racer.track.track import CAR_RADIUS, Track, generate_track
+
+__all__ = [
+    "CAR_RADIUS",
+    "HALF_WIDTH",
+    "ROAD_WIDTH",
+    "TILE",
+    "Track",
+    "all_loops",
+    "canonical_loop",
+    "generate_track",
+]

@@ -88,7 +88,6 @@ def _all_cycles() -> tuple[Loop, ...]:
     return tuple(found)
 
 
-@cache
 def all_loops(min_cells: int = 10) -> tuple[Loop, ...]:
     """Every simple cycle of the 5 x 3 grid through at least ``min_cells`` cells.
 
@@ -96,4 +95,9 @@ def all_loops(min_cells: int = 10) -> tuple[Loop, ...]:
     cells); each loop is a tuple of ``(col, row)`` cells in order round the loop, in its
     canonical form (see :func:`canonical_loop`). ``all_loops()`` has 71 loops.
     """
+    return _loops(int(min_cells))
+
+
+@cache
+def _loops(min_cells: int) -> tuple[Loop, ...]:
     return tuple(loop for loop in _all_cycles() if len(loop) >= min_cells)

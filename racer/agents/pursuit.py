@@ -1,0 +1,95 @@
+"""The scripted reference driver: it knows the centre line, steers for a point ahead on
+it (pure pursuit) and keeps under a speed profile planned from the road's curvature, so
+that it can always coast down in time for the next bend. It is the yardstick for what a
+learned driver could score on a track.
+
+Two facts of the car's dynamics make the plan exact rather than tuned:
+- at speed v (px/tick) a full-lock turn has radius v / omega (omega = rotation_speed in
+  radians per tick), so a bend of curvature k is taken at up to omega / k;
+- coasting (throttle 0) multiplies speed by friction each tick while moving v px, so the
+  speed falls by (1 - friction) per px travelled, whatever the speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from racer.car.params import CarParams
+from racer.car.physics import DEG
+
+STEP = 8.0
+"""Spacing (px) of the resampled centre line the driver plans on."""
+
+
+class PursuitDriver:
+    """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle."""
+
+    def __init__(self, track, params: CarParams | None = None, *, corner_margin: float = 1.6,
+                 look_ahead: tuple[float, float] = (40.0, 6.0)) -> None:
+        self.params = params or CarParams()
+        self.look_ahead = look_ahead  # px: base + factor * speed
+        self.points, self.heading, self.speed_plan = plan(track.centerline, self.params,
+                                                          corner_margin)
+
+    def act(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray,
+            speed: np.ndarray) -> np.ndarray:
+        """Actions (N, 2) for cars at x, y (N,) px, facing angle (N,) deg, at speed (N,)."""
+        p = self.params
+        q = len(self.points)
+        d2 = (self.points[None, :, 0] - x[:, None]) ** 2 + (self.points[None, :, 1] - y[:, None]) ** 2
+        here = d2.argmin(axis=1)
+        ahead = np.rint(self.look_ahead[0] / STEP + self.look_ahead[1] * speed / STEP)
+        target = self.points[(here + ahead.astype(np.int64)) % q]
+        bearing = np.degrees(np.arctan2(target[:, 1] - y, target[:, 0] - x))
+        error = (bearing - angle + 180.0) % 360.0 - 180.0
+        steer = np.clip(error / p.rotation_speed, -1.0, 1.0)
+        # The plan one tick ahead: the throttle that lands exactly on it, when it can.
+        limit = self.speed_plan[(here + np.rint(speed / STEP).astype(np.int64) + 1) % q]
+        throttle = np.clip((limit / p.friction - speed) / p.acceleration, 0.0, 1.0)
+        return np.stack([steer, throttle], axis=1)
+
+    def act_world(self, world) -> np.ndarray:
+        """Actions (N, 2) for the cars of a World."""
+        return self.act(world.x, world.y, world.angle, world.speed)
+
+
+def plan(centerline: np.ndarray, params: CarParams,
+         corner_margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Resample the closed centre line every STEP px; returns points (Q, 2), heading (Q,)
+    degrees, and the planned speed (Q,) px/tick at each point."""
+    closed = np.vstack([centerline, centerline[:1]])
+    seg = np.hypot(*np.diff(closed, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    q = max(8, int(s[-1] // STEP))
+    t = np.arange(q) * (s[-1] / q)
+    points = np.stack([np.interp(t, s, closed[:, 0]), np.interp(t, s, closed[:, 1])], axis=1)
+
+    delta = np.roll(points, -1, axis=0) - points
+    heading = np.degrees(np.arctan2(delta[:, 1], delta[:, 0]))
+    turn = (np.roll(heading, -1) - heading + 180.0) % 360.0 - 180.0
+    # Curvature over a window of a few samples, and the worst of it nearby: the car cannot
+    # follow a polyline's kinks exactly, and this keeps it off the inner walls.
+    window = 5
+    kernel = np.ones(window) / (window * s[-1] / q)
+    curvature = np.abs(np.convolve(np.concatenate([turn[-window:], turn, turn[:window]]),
+                                   kernel, mode="same")[window:-window]) * DEG
+    spread = np.max([np.roll(curvature, k) for k in range(-window, window + 1)], axis=0)
+
+    omega = params.rotation_speed * DEG
+    top = min(params.max_speed, params.top_speed / params.friction) * params.friction
+    limit = np.minimum(top, corner_margin * omega / np.maximum(spread, 1e-9))
+    # Coasting loses (1 - friction) px/tick of speed per px: plan backwards round the loop
+    # (twice, for the wrap) so that every bend can be reached at its limit.
+    drop = (1.0 - params.friction) * (s[-1] / q)
+    twice = np.concatenate([limit, limit])
+    ramp = drop * np.arange(2 * q)
+    allowed = np.minimum.accumulate((twice + ramp)[::-1])[::-1] - ramp
+    speed_plan = np.maximum(allowed[:q], 0.5)
+    return points, heading, speed_plan
+
+
+def speed_limit_for_radius(radius: float, params: CarParams) -> float:
+    """Fastest speed (px/tick) at which a full-lock turn has at most this radius (px)."""
+    return params.rotation_speed * math.pi / 180.0 * radius
