@@ -96,7 +96,8 @@ def _report(result: dict, as_json: bool) -> None:
         return
     width = max(map(len, result))
     for key, value in result.items():
-        print(f"{key:<{width}}  {value:,}" if isinstance(value, int) else f"{key:<{width}}  {value}")
+        shown = f"{value:,}" if isinstance(value, int) else value
+        print(f"{key:<{width}}  {shown}")
 
 
 if __name__ == "__main__":

@@ -38,12 +38,13 @@ def headless_race(seed: int = 0, cars: int = 40, ticks: int = 1200,
     k = len(track.checkpoints)
     best_random = int(world.score[1:].max()) if cars > 1 else 0
     source = track_file or f"seed {seed}"
+    state = "running" if world.alive[0] else "crashed"
     summary = (
         f"Headless race on track {source}: {k} checkpoints a lap, "
         f"{track.lap_length:.0f} px, {world.tick / TICKS_PER_SECOND:.1f} s simulated "
         f"in {wall:.2f} s.\n"
         f"  pursuit driver: {int(world.score[0])} checkpoints "
-        f"({int(world.score[0]) // k} full laps), {'crashed' if not world.alive[0] else 'running'}\n"
+        f"({int(world.score[0]) // k} full laps), {state}\n"
         f"  best of {cars - 1} random networks: {best_random} checkpoints; "
         f"{int(world.alive[1:].sum())} still running\n"
         "The desktop window is not built yet: this was the same loop, headless."

@@ -26,7 +26,7 @@ STEP = 8.0
 class PursuitDriver:
     """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle."""
 
-    def __init__(self, track, params: CarParams | None = None, *, corner_margin: float = 1.6,
+    def __init__(self, track, params: CarParams | None = None, *, corner_margin: float = 1.3,
                  look_ahead: tuple[float, float] = (40.0, 6.0)) -> None:
         self.params = params or CarParams()
         self.look_ahead = look_ahead  # px: base + factor * speed
@@ -38,7 +38,9 @@ class PursuitDriver:
         """Actions (N, 2) for cars at x, y (N,) px, facing angle (N,) deg, at speed (N,)."""
         p = self.params
         q = len(self.points)
-        d2 = (self.points[None, :, 0] - x[:, None]) ** 2 + (self.points[None, :, 1] - y[:, None]) ** 2
+        dx = self.points[None, :, 0] - x[:, None]
+        dy = self.points[None, :, 1] - y[:, None]
+        d2 = dx * dx + dy * dy
         here = d2.argmin(axis=1)
         ahead = np.rint(self.look_ahead[0] / STEP + self.look_ahead[1] * speed / STEP)
         target = self.points[(here + ahead.astype(np.int64)) % q]

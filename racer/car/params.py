@@ -56,7 +56,8 @@ class CarParams:
         }
         for name, (lo, hi) in limits.items():
             value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or not lo < value <= hi:
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not number or not math.isfinite(value) or not lo < value <= hi:
                 # A step longer than the car's diameter could jump a wall unseen.
                 raise ConfigError(f"car: {name} = {value!r}; allowed: a number in ({lo}, {hi}]")
         if self.friction >= 1.0:

@@ -45,7 +45,6 @@ class WallGrid:
               cell: float = CELL_SIZE) -> WallGrid:
         """walls: (M, 2, 2) px. reach: the farthest a query looks from a car (px)."""
         walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
-        m = len(walls)
         # Anything within `reach` of a point in the cell is within this of the cell's centre.
         radius = reach + cell * math.sqrt(0.5)
         lo = walls.reshape(-1, 2, 2).min(axis=1) - radius

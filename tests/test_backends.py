@@ -1,0 +1,76 @@
+"""The compiled tick and the numpy reference agree to 1e-9 at every tick of a rollout."""
+
+import numpy as np
+import pytest
+
+from racer.agents.mlp import MLPPopulation
+from racer.agents.pursuit import PursuitDriver
+from racer.car import fast
+from racer.car.wallgrid import WallGrid, _grid_lists
+from racer.track import generate_track
+from racer.world import EPISODE_TICKS, World
+
+pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+
+
+def mixed_actions(world, driver, brains, wobble):
+    """Half the cars follow the pursuit driver (each a little off), half random networks."""
+    half = world.n_cars // 2
+    actions = np.empty((world.n_cars, 2))
+    actions[:half] = driver.act_world(world)[:half] * wobble
+    actions[half:] = brains.act(world.observe()[half:])
+    return actions
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_numba_and_numpy_agree_at_every_tick_of_a_1200_tick_rollout(seed):
+    track = generate_track(seed)
+    worlds = [World(track, 20, backend=b) for b in ("numpy", "numba")]
+    driver = PursuitDriver(track)
+    brains = MLPPopulation.random(np.random.default_rng(seed), 10)
+    wobble = np.random.default_rng(seed).uniform(0.85, 1.0, (10, 2))
+    for _ in range(EPISODE_TICKS):
+        # Both worlds take the actions computed from the numpy world's state.
+        actions = mixed_actions(worlds[0], driver, brains, wobble)
+        results = [w.step(actions) for w in worlds]
+        a, b = worlds
+        for name in ("x", "y", "angle", "speed"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(results[0].obs, results[1].obs, rtol=0, atol=1e-6)
+        assert np.array_equal(a.alive, b.alive) and np.array_equal(a.score, b.score)
+        assert np.array_equal(results[0].gained, results[1].gained)
+        assert np.array_equal(results[0].crashed, results[1].crashed)
+    assert worlds[0].alive[:10].any() and not worlds[0].alive.all()  # both paths exercised
+
+
+def test_numba_and_numpy_observations_agree_to_1e9_in_float64():
+    # obs are float32; compare the float64 readings the two paths compute.
+    from racer.car.sensors import read_sensors
+
+    track = generate_track(5)
+    world = World(track, 1, backend="numba")
+    rng = np.random.default_rng(0)
+    x = track.centerline[:, 0] + rng.uniform(-50, 50, len(track.centerline))
+    y = track.centerline[:, 1] + rng.uniform(-50, 50, len(track.centerline))
+    angle = rng.uniform(0, 360, len(x))
+    expected = read_sensors(world.grid, x, y, angle)
+    state = np.ascontiguousarray(np.stack([x, y, angle, np.zeros_like(x)]))
+    params = np.repeat(world.params, len(x), axis=1)
+    obs = np.zeros((len(x), 6), dtype=np.float64)
+    g = world.grid
+    fast.sense(state, params, g.segments, g.cell_start, g.cell_segs, world._grid_meta, obs)
+    np.testing.assert_allclose(obs[:, :5], expected, rtol=0, atol=1e-9)
+    assert (expected < 1).any()
+
+
+def test_compiled_and_numpy_grids_are_identical():
+    for seed in range(10):
+        walls = generate_track(seed).walls
+        grid = WallGrid.build(walls)
+        flat = walls.reshape(-1, 4)
+        lo = walls.min(axis=1) - (300 + grid.cell * np.sqrt(0.5))
+        hi = walls.max(axis=1) + (300 + grid.cell * np.sqrt(0.5))
+        origin = np.array([grid.origin_x, grid.origin_y])
+        start, segs = _grid_lists(flat, origin, grid.cell, grid.nx, grid.ny, lo, hi,
+                                  300 + grid.cell * np.sqrt(0.5))
+        assert np.array_equal(start, grid.cell_start) and np.array_equal(segs, grid.cell_segs)

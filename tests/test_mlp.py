@@ -1,0 +1,59 @@
+"""The batched population of networks equals each network run on its own."""
+
+import numpy as np
+import pytest
+
+from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size
+
+
+def single_forward(genome, shape, biases, hidden, x):
+    """One network, one observation, by plain loops over the genome's layout."""
+    offset, h = 0, np.asarray(x, dtype=np.float64)
+    layers = list(zip(shape[:-1], shape[1:], strict=True))
+    for i, (a, b) in enumerate(layers):
+        w = genome[offset:offset + a * b].reshape(a, b)
+        offset += a * b
+        h = h @ w
+        if biases:
+            h = h + genome[offset:offset + b]
+            offset += b
+        if i < len(layers) - 1:
+            h = {"linear": h, "tanh": np.tanh(h), "relu": np.maximum(h, 0),
+                 "sigmoid": 1 / (1 + np.exp(-h))}[hidden]
+    return 1 / (1 + np.exp(-h))
+
+
+@pytest.mark.parametrize("hidden", HIDDEN)
+@pytest.mark.parametrize("shape,biases", [((6, 4, 4, 2), False), ((6, 8, 2), True),
+                                          ((6, 16, 16, 16, 2), True)])
+def test_batched_forward_equals_each_networks_own(shape, biases, hidden):
+    rng = np.random.default_rng(1)
+    population = MLPPopulation.random(rng, 40, shape, biases=biases, hidden=hidden)
+    obs = rng.random((40, 6)).astype(np.float32)
+    batched, reference = population.forward(obs), population.forward_numpy(obs)
+    for i in range(40):
+        own = single_forward(population.genomes[i], shape, biases, hidden, obs[i])
+        np.testing.assert_allclose(batched[i], own, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(reference[i], own, rtol=0, atol=1e-12)
+
+
+def test_actions_map_sigmoid_outputs_to_steer_and_throttle():
+    rng = np.random.default_rng(2)
+    population = MLPPopulation.random(rng, 10)
+    obs = rng.random((10, 6))
+    out, actions = population.forward(obs), population.act(obs)
+    np.testing.assert_allclose(actions[:, 0], 2 * out[:, 0] - 1, atol=1e-15)
+    np.testing.assert_allclose(actions[:, 1], out[:, 1], atol=1e-15)
+    assert (np.abs(actions[:, 0]) < 1).all() and ((actions[:, 1] > 0) & (actions[:, 1] < 1)).all()
+
+
+def test_random_weights_are_uniform_in_the_scale():
+    population = MLPPopulation.random(np.random.default_rng(3), 200, scale=0.5)
+    assert population.genomes.shape == (200, genome_size((6, 4, 4, 2), False)) == (200, 48)
+    assert population.genomes.min() >= -0.5 and population.genomes.max() <= 0.5
+    assert abs(population.genomes.mean()) < 0.02
+
+
+def test_genomes_that_do_not_fit_the_shape_are_refused():
+    with pytest.raises(ValueError, match="do not fit"):
+        MLPPopulation(np.zeros((4, 47)))
