@@ -107,9 +107,9 @@ class World:
             raise ActionError(
                 f"actions: shape {actions.shape}; expected ({self.n_cars}, 2): steer, throttle"
             )
-        obs = self._obs.copy()
-        gained = np.zeros(self.n_cars, dtype=np.int64)
-        crashed = np.zeros(self.n_cars, dtype=bool)
+        obs = self._obs  # rows of dead cars keep their last reading
+        gained = np.empty(self.n_cars, dtype=np.int64)
+        crashed = np.empty(self.n_cars, dtype=bool)
         if self.backend == "numba":
             g = self.grid
             n_alive = fast.tick(self._state, self.alive, self.score, self.params,
@@ -120,7 +120,6 @@ class World:
                 _raise_bad_action(actions, -n_alive - 1)
         else:
             n_alive = self._tick_numpy(actions, obs, gained, crashed)
-        self._obs = obs
         self.n_alive = n_alive
         self.tick += 1
         done = n_alive == 0 or self.tick >= self.max_ticks
@@ -131,20 +130,21 @@ class World:
         finite = np.isfinite(actions).all(axis=1)
         if not finite.all():
             _raise_bad_action(actions, int(np.argmin(finite)))
-        was_alive = self.alive.copy()
+        live = np.flatnonzero(self.alive)  # the cars that move this tick
         steer = np.clip(actions[:, 0], -1.0, 1.0)
         throttle = np.clip(actions[:, 1], 0.0, 1.0)
         move_cars(self.x, self.y, self.angle, self.speed, self.alive, steer, throttle,
                   self.params)
-        crashed[:] = was_alive & (wall_clearance(self.grid, self.x, self.y) < CAR_RADIUS)
+        x, y = self.x[live], self.y[live]
+        crashed[:] = False
+        crashed[live] = wall_clearance(self.grid, x, y) < CAR_RADIUS
         self.alive &= ~crashed
         self.speed[crashed] = 0.0
         reached = self.alive & (self.next_checkpoint_distance < CHECKPOINT_RADIUS)
         self.score += reached
         gained[:] = reached
-        readings = read_sensors(self.grid, self.x, self.y, self.angle)
-        obs[was_alive, :5] = readings[was_alive]
-        obs[was_alive, 5] = self.speed[was_alive] / self.params[2, was_alive]
+        obs[live, :5] = read_sensors(self.grid, x, y, self.angle[live])
+        obs[live, 5] = self.speed[live] / self.params[2, live]
         return int(self.alive.sum())
 
 

@@ -6,7 +6,7 @@ import pytest
 from racer.agents.mlp import MLPPopulation
 from racer.agents.pursuit import PursuitDriver
 from racer.car import fast
-from racer.car.wallgrid import WallGrid, _grid_lists
+from racer.car.wallgrid import WallGrid
 from racer.track import generate_track
 from racer.world import EPISODE_TICKS, World
 
@@ -63,14 +63,12 @@ def test_numba_and_numpy_observations_agree_to_1e9_in_float64():
     assert (expected < 1).any()
 
 
-def test_compiled_and_numpy_grids_are_identical():
-    for seed in range(10):
-        walls = generate_track(seed).walls
-        grid = WallGrid.build(walls)
-        flat = walls.reshape(-1, 4)
-        lo = walls.min(axis=1) - (300 + grid.cell * np.sqrt(0.5))
-        hi = walls.max(axis=1) + (300 + grid.cell * np.sqrt(0.5))
-        origin = np.array([grid.origin_x, grid.origin_y])
-        start, segs = _grid_lists(flat, origin, grid.cell, grid.nx, grid.ny, lo, hi,
-                                  300 + grid.cell * np.sqrt(0.5))
-        assert np.array_equal(start, grid.cell_start) and np.array_equal(segs, grid.cell_segs)
+def test_compiled_and_numpy_grid_builds_are_identical(monkeypatch):
+    walls = generate_track(11).walls
+    compiled = WallGrid.build(walls)
+    monkeypatch.setattr(fast, "AVAILABLE", False)
+    reference = WallGrid.build(walls)
+    for name in ("segments", "cell_start", "cell_segs"):
+        assert np.array_equal(getattr(compiled, name), getattr(reference, name)), name
+    assert (compiled.origin_x, compiled.origin_y, compiled.nx, compiled.ny) == (
+        reference.origin_x, reference.origin_y, reference.nx, reference.ny)

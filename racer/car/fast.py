@@ -23,7 +23,7 @@ AVAILABLE = njit is not None
 _DEG = math.pi / 180.0
 _RAYS = np.ascontiguousarray(RAY_ENDS)
 _RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
-_MAX_RAY = MAX_RAY_LENGTH
+_MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 
 
 def _cell_range(x, y, cell_start, grid):  # pragma: no cover - runs compiled
@@ -46,25 +46,23 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
         best[r] = 1.0
         rdx[r] = _RAYS[r, 0] * cos_a - _RAYS[r, 1] * sin_a
         rdy[r] = _RAYS[r, 0] * sin_a + _RAYS[r, 1] * cos_a
-    clearance = np.inf
+    nearest2 = np.inf
     for k in range(first, last):
         j = cell_segs[k]
-        ax, ay = segments[j, 0], segments[j, 1]
-        ex, ey = segments[j, 2] - ax, segments[j, 3] - ay
+        ax, ay, ex, ey = segments[j, 0], segments[j, 1], segments[j, 4], segments[j, 5]
         wx, wy = x - ax, y - ay
-        length2 = ex * ex + ey * ey
-        u = (wx * ex + wy * ey) / (length2 if length2 > 0.0 else 1.0)
-        u = min(max(u, 0.0), 1.0)
+        u = min(max((wx * ex + wy * ey) * segments[j, 6], 0.0), 1.0)
         dx, dy = wx - u * ex, wy - u * ey
-        distance = math.sqrt(dx * dx + dy * dy)
-        clearance = min(clearance, distance)
-        if distance > _MAX_RAY:
+        distance2 = dx * dx + dy * dy
+        nearest2 = min(nearest2, distance2)
+        if distance2 > _MAX_RAY2:
             continue
         px, py = -wx, -wy  # the segment's start as seen from the car
         if px * cos_a + py * sin_a < 0.0 and (px + ex) * cos_a + (py + ey) * sin_a < 0.0:
             continue  # wholly behind the car: every ray points forward
         for r in range(n_rays):
-            if distance > _RAY_LENGTHS[r] * best[r]:
+            reach = _RAY_LENGTHS[r] * best[r]
+            if distance2 > reach * reach:
                 continue  # no nearer hit possible on this ray
             den = rdx[r] * ey - rdy[r] * ex
             if den == 0.0:
@@ -77,7 +75,7 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
                 best[r] = t
     for r in range(n_rays):
         obs[i, r] = best[r]
-    return clearance
+    return math.sqrt(nearest2)
 
 
 def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma: no cover
@@ -145,40 +143,78 @@ else:
 
 
 def _grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover
-    """The compiled WallGrid.build: (cell_start (C+1,), cell_segs) for walls (M, 4), the
-    segments within radius of each cell's centre, ascending within a cell."""
+    """The compiled WallGrid.build: (cell_start (C+1,), cell_segs) for walls (M, 7) as
+    WallGrid.segments, the segments within radius of each cell's centre, ascending."""
     m = walls.shape[0]
-    counts = np.zeros(nx * ny + 1, dtype=np.int64)
-    for fill in range(2):
-        if fill:
-            cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
-            for c in range(nx * ny):
-                cell_start[c + 1] = cell_start[c] + counts[c]
-            cell_segs = np.empty(cell_start[nx * ny], dtype=np.int64)
-            cursor = cell_start[:-1].copy()
-        for j in range(m):
-            ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
-            cx0 = int(math.floor((min(ax, bx) - radius - origin_x) / size))
-            cx1 = int(math.floor((max(ax, bx) + radius - origin_x) / size))
-            cy0 = int(math.floor((min(ay, by) - radius - origin_y) / size))
-            cy1 = int(math.floor((max(ay, by) + radius - origin_y) / size))
-            ex, ey = bx - ax, by - ay
-            length2 = ex * ex + ey * ey
-            for cy in range(cy0, cy1 + 1):
-                for cx in range(cx0, cx1 + 1):
-                    wx = origin_x + (cx + 0.5) * size - ax
-                    wy = origin_y + (cy + 0.5) * size - ay
-                    u = (wx * ex + wy * ey) / (length2 if length2 > 0.0 else 1.0)
-                    u = min(max(u, 0.0), 1.0)
-                    dx, dy = wx - u * ex, wy - u * ey
-                    if math.sqrt(dx * dx + dy * dy) <= radius:
-                        c = cy * nx + cx
-                        if fill:
-                            cell_segs[cursor[c]] = j
-                            cursor[c] += 1
-                        else:
-                            counts[c] += 1
+    boxes = np.empty((m, 4), dtype=np.int64)
+    total = 0
+    for j in range(m):
+        ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
+        boxes[j, 0] = int(math.floor((min(ax, bx) - radius - origin_x) / size))
+        boxes[j, 1] = int(math.floor((max(ax, bx) + radius - origin_x) / size))
+        boxes[j, 2] = int(math.floor((min(ay, by) - radius - origin_y) / size))
+        boxes[j, 3] = int(math.floor((max(ay, by) + radius - origin_y) / size))
+        total += (boxes[j, 1] - boxes[j, 0] + 1) * (boxes[j, 3] - boxes[j, 2] + 1)
+    pair_cell = np.empty(total, dtype=np.int64)
+    pair_seg = np.empty(total, dtype=np.int64)
+    counts = np.zeros(nx * ny, dtype=np.int64)
+    n = 0
+    radius2 = radius * radius
+    for j in range(m):
+        ax, ay, ex, ey, inverse = walls[j, 0], walls[j, 1], walls[j, 4], walls[j, 5], walls[j, 6]
+        for cy in range(boxes[j, 2], boxes[j, 3] + 1):
+            wy = origin_y + (cy + 0.5) * size - ay
+            for cx in range(boxes[j, 0], boxes[j, 1] + 1):
+                wx = origin_x + (cx + 0.5) * size - ax
+                u = min(max((wx * ex + wy * ey) * inverse, 0.0), 1.0)
+                dx, dy = wx - u * ex, wy - u * ey
+                if dx * dx + dy * dy <= radius2:
+                    c = cy * nx + cx
+                    pair_cell[n] = c
+                    pair_seg[n] = j
+                    counts[c] += 1
+                    n += 1
+    cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for c in range(nx * ny):
+        cell_start[c + 1] = cell_start[c] + counts[c]
+    cursor = cell_start[:-1].copy()
+    cell_segs = np.empty(n, dtype=np.int64)
+    for k in range(n):  # segments were visited in ascending order: a stable counting sort
+        c = pair_cell[k]
+        cell_segs[cursor[c]] = pair_seg[k]
+        cursor[c] += 1
     return cell_start, cell_segs
 
 
-grid_lists = _compile(_grid_lists) if AVAILABLE else None
+def _build_grid(walls, radius, size, far):  # pragma: no cover - runs compiled
+    """The compiled WallGrid.build for walls (M, 4): its segment table (M + 1, 7), the
+    grid's origin and size, and the cell lists."""
+    m = walls.shape[0]
+    segments = np.empty((m + 1, 7))
+    origin_x = origin_y = np.inf
+    top_x = top_y = -np.inf
+    for j in range(m + 1):
+        if j < m:
+            ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
+            origin_x = min(origin_x, min(ax, bx) - radius)
+            origin_y = min(origin_y, min(ay, by) - radius)
+            top_x = max(top_x, max(ax, bx) + radius)
+            top_y = max(top_y, max(ay, by) + radius)
+        else:
+            ax, ay, bx, by = far, far, far, far + 1.0
+        ex, ey = bx - ax, by - ay
+        length2 = ex * ex + ey * ey
+        segments[j, 0], segments[j, 1], segments[j, 2], segments[j, 3] = ax, ay, bx, by
+        segments[j, 4], segments[j, 5] = ex, ey
+        segments[j, 6] = 1.0 / length2 if length2 > 0.0 else 0.0
+    nx = int(math.floor((top_x - origin_x) / size)) + 1
+    ny = int(math.floor((top_y - origin_y) / size)) + 1
+    cell_start, cell_segs = _grid_lists(segments[:m], origin_x, origin_y, size, nx, ny, radius)
+    return segments, cell_start, cell_segs, origin_x, origin_y, nx, ny
+
+
+if AVAILABLE:
+    _grid_lists = _compile(_grid_lists)
+    build_grid = _compile(_build_grid)
+else:
+    build_grid = None

@@ -24,7 +24,8 @@ FAR = 1.0e9
 class WallGrid:
     """Wall segments bucketed by grid cell.
 
-    segments:   (M + 1, 4) float64, rows (x0, y0, x1, y1) px; row M is a far-away pad.
+    segments:   (M + 1, 7) float64, rows (x0, y0, x1, y1, x1 - x0, y1 - y0, 1 / length^2),
+                px and px^-2 (0 for a point); row M is a far-away pad.
     cell_start: (C + 1,) int64, segments of cell c are cell_segs[cell_start[c]:cell_start[c+1]].
     cell_segs:  (nnz,) int64 indices into segments, ascending within a cell.
     padded:     (C, S) int64, the same lists padded with M, for the vectorized numpy path.
@@ -44,20 +45,22 @@ class WallGrid:
     def build(cls, walls: np.ndarray, reach: float = MAX_RAY_LENGTH,
               cell: float = CELL_SIZE) -> WallGrid:
         """walls: (M, 2, 2) px. reach: the farthest a query looks from a car (px)."""
-        walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+        walls = np.ascontiguousarray(walls, dtype=np.float64).reshape(-1, 4)
         # Anything within `reach` of a point in the cell is within this of the cell's centre.
         radius = reach + cell * math.sqrt(0.5)
+        if fast.AVAILABLE:
+            segments, start, segs, ox, oy, nx, ny = fast.build_grid(walls, radius, float(cell), FAR)
+            return cls(segments, start, segs, ox, oy, float(cell), nx, ny)
         lo = walls.reshape(-1, 2, 2).min(axis=1) - radius
         hi = walls.reshape(-1, 2, 2).max(axis=1) + radius
         origin = lo.min(axis=0)
         nx, ny = (np.floor((hi.max(axis=0) - origin) / cell).astype(np.int64) + 1).tolist()
-
-        if fast.AVAILABLE:
-            cell_start, cell_segs = fast.grid_lists(walls, float(origin[0]), float(origin[1]),
-                                                    float(cell), nx, ny, radius)
-        else:
-            cell_start, cell_segs = _grid_lists(walls, origin, cell, nx, ny, lo, hi, radius)
-        segments = np.vstack([walls, [[FAR, FAR, FAR, FAR + 1.0]]])
+        ends = np.vstack([walls, [[FAR, FAR, FAR, FAR + 1.0]]])
+        delta = ends[:, 2:] - ends[:, :2]
+        length2 = (delta * delta).sum(axis=1)
+        inverse = np.divide(1.0, length2, out=np.zeros_like(length2), where=length2 > 0)
+        segments = np.column_stack([ends, delta, inverse])
+        cell_start, cell_segs = _grid_lists(walls, origin, cell, nx, ny, lo, hi, radius)
         return cls(segments, cell_start, cell_segs, float(origin[0]), float(origin[1]),
                    float(cell), int(nx), int(ny))
 
@@ -81,13 +84,18 @@ class WallGrid:
 
 def point_segment_distance(px: np.ndarray, py: np.ndarray, seg: np.ndarray) -> np.ndarray:
     """Distance (px) from points (px, py) to segments seg[..., (x0, y0, x1, y1)], broadcast."""
+    return np.sqrt(squared_distance(px, py, seg))
+
+
+def squared_distance(px: np.ndarray, py: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Squared distance (px^2) from points to segments, as point_segment_distance."""
     ax, ay = seg[..., 0], seg[..., 1]
     ex, ey = seg[..., 2] - ax, seg[..., 3] - ay
     wx, wy = px - ax, py - ay
     length2 = ex * ex + ey * ey
     u = np.clip((wx * ex + wy * ey) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
     dx, dy = wx - u * ex, wy - u * ey
-    return np.sqrt(dx * dx + dy * dy)
+    return dx * dx + dy * dy
 
 
 def _grid_lists(walls: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny: int,
@@ -103,7 +111,7 @@ def _grid_lists(walls: np.ndarray, origin: np.ndarray, cell: float, nx: int, ny:
     cy = c0[seg, 1] + k // span[seg, 0]
     centre_x = origin[0] + (cx + 0.5) * cell
     centre_y = origin[1] + (cy + 0.5) * cell
-    keep = point_segment_distance(centre_x, centre_y, walls[seg]) <= radius
+    keep = squared_distance(centre_x, centre_y, walls[seg]) <= radius * radius
     seg, cell_id = seg[keep], (cy * nx + cx)[keep]
     order = np.lexsort((seg, cell_id))
     counts = np.bincount(cell_id, minlength=nx * ny)

@@ -46,9 +46,14 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _next(points: np.ndarray) -> np.ndarray:
+    """``points`` shifted by one round the closed polyline: row i holds point i + 1."""
+    return np.concatenate([points[1:], points[:1]])
+
+
 def _closed_lengths(points: np.ndarray) -> np.ndarray:
     """``(P,)`` lengths px of the segments of the closed polyline ``points (P, 2)``."""
-    d = np.roll(points, -1, axis=0) - points
+    d = _next(points) - points
     return np.hypot(d[:, 0], d[:, 1])
 
 
@@ -102,8 +107,8 @@ class Track:
             self._walls = _frozen(
                 np.concatenate(
                     [
-                        np.stack([self.left, np.roll(self.left, -1, axis=0)], axis=1),
-                        np.stack([self.right, np.roll(self.right, -1, axis=0)], axis=1),
+                        np.stack([self.left, _next(self.left)], axis=1),
+                        np.stack([self.right, _next(self.right)], axis=1),
                     ]
                 )
             )
