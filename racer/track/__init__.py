@@ -6,10 +6,9 @@ read and write our JSON; ``Track.from_gates_csv`` reads the original game's gate
 
 from racer.track.layouts import all_loops, canonical_loop
 from racer.track.pieces import HALF_WIDTH, ROAD_WIDTH, TILE
-from racer.track.track import CAR_RADIUS, Track, generate_track
+from racer.track.track import Track, generate_track
 
 __all__ = [
-    "CAR_RADIUS",
     "HALF_WIDTH",
     "ROAD_WIDTH",
     "TILE",

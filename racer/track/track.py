@@ -22,14 +22,13 @@ from typing import Any
 
 import numpy as np
 
+from racer.car.params import CAR_RADIUS
 from racer.errors import TrackError
 from racer.track.layouts import all_loops
 from racer.track.pieces import HALF_WIDTH, TILE, Piece, edge_towards, piece_table
 
 FORMAT = "racer-track"
 VERSION = 1
-CAR_RADIUS = 30.0
-"""A car is a disc of this radius, px: the spawn must be at least this far from any wall."""
 CHECKPOINT_SPACING = 185.0
 """Target distance between checkpoints on a generated track, px (K = L / spacing, clipped)."""
 MIN_CHECKPOINTS = 40
