@@ -97,7 +97,7 @@ class Track:
         self.seed = None if seed is None else int(seed)
         self.cells: tuple[tuple[int, int], ...] = tuple((int(c), int(r)) for c, r in cells)
         if self.gates.ndim == 3 and self.gates.shape[1:] == (2, 2):
-            self._checkpoints = _frozen(self.gates.mean(axis=1))
+            self._checkpoints = _frozen((self.gates[:, 0] + self.gates[:, 1]) / 2.0)
         else:
             self._checkpoints = _frozen(np.zeros((0, 2)))
         if self.left.shape == self.right.shape and self.left.ndim == 2:
@@ -583,7 +583,7 @@ def generate_track(seed: int) -> Track:
     seg = _closed_lengths(mid)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     lap = cum[-1]
-    k = int(np.clip(round(lap / CHECKPOINT_SPACING), MIN_CHECKPOINTS, MAX_CHECKPOINTS))
+    k = min(max(round(lap / CHECKPOINT_SPACING), MIN_CHECKPOINTS), MAX_CHECKPOINTS)
     target = lap * np.arange(k) / k
     i = np.searchsorted(cum, target, side="right") - 1
     frac = ((target - cum[i]) / seg[i])[:, None]
