@@ -45,6 +45,39 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--json", action="store_true", help="print one JSON object")
     play.set_defaults(run=_play)
 
+    train = sub.add_parser("train", help="train a brain headless, recording a run directory",
+                           description="Train headless. Ctrl+C stops after the current "
+                           "generation with everything saved; --resume DIR continues it.")
+    train.add_argument("--agent", choices=["ea"], default="ea", help="the brain (default ea)")
+    train.add_argument("--config", metavar="TOML", help="settings (default: the paper's)")
+    train.add_argument("--generations", type=int, help="EA generations (default 1000)")
+    train.add_argument("--cars", type=int, help="cars per generation (EA: the population, 40)")
+    train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")
+    train.add_argument("--out", metavar="DIR", help="run directory (default runs/AGENT-seedN-TIME)")
+    train.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
+    train.add_argument("--track", metavar="FILE", help="train on this track JSON or gates CSV")
+    train.add_argument("--force", action="store_true", help="overwrite a run in --out")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    train.set_defaults(run=_train)
+
+    evaluate = sub.add_parser("eval", help="score a model on tracks it never saw",
+                              description="One car, 30 s, on each of N seeded tracks (seeds "
+                              "below those training uses). Prints mean, median, min, max "
+                              "(checkpoints), lap_share, crash_share, tracks.")
+    evaluate.add_argument("model", nargs="?", metavar="MODEL",
+                          help="a run directory, a model.npz, or an original-game JSON save")
+    evaluate.add_argument("--agent", choices=["pursuit"], help="the scripted pursuit driver")
+    evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
+    evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
+    evaluate.add_argument("--track", metavar="FILE", help="one track JSON or gates CSV instead")
+    evaluate.add_argument("--json", action="store_true", help="print one JSON object")
+    evaluate.set_defaults(run=_eval)
+
+    plot = sub.add_parser("plot", help="redraw a run's history.png",
+                          description="Redraw RUN_DIR/history.png from its history.csv.")
+    plot.add_argument("run_dir", metavar="RUN_DIR")
+    plot.set_defaults(run=_plot)
+
     bench = sub.add_parser("bench", help="measure the simulation's speed on one core",
                            description="Benchmarks, on one core.")
     bench.add_argument("what", choices=["sim"],
@@ -57,6 +90,139 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(run=_bench)
     return parser
+
+
+def _train(args: argparse.Namespace) -> int:
+    from racer.agents.evolution import Evolution
+    from racer.config import load_config
+    from racer.runs import RunDir, default_run_dir
+    from racer.track import Track
+    from racer.training import COLUMNS, Session
+
+    for name in ("generations", "cars"):
+        if getattr(args, name) is not None:
+            _positive(getattr(args, name), name)
+    if args.seed is not None and not 0 <= args.seed < 2**31:
+        raise RacerError(f"--seed {args.seed}: must be a whole number in [0, 2**31)")
+    if args.resume:
+        if (args.config or args.seed is not None or args.cars or args.out or args.force
+                or args.track):
+            raise RacerError("--resume takes the run's own settings: drop --config, --seed, "
+                             "--cars, --track, --out and --force (--generations sets the total)")
+        run_dir, history, state = RunDir.resume(args.resume)
+        config = run_dir.config.with_overrides("run", generations=args.generations)
+        try:
+            brain = Evolution.from_state(config.evolution, config.run.seed, config.car, state)
+        except ValueError as error:
+            raise RacerError(f"{args.resume}: {error}") from None
+        track = Track.from_file(config.run.track) if config.run.track else None
+    else:
+        config = load_config(args.config)
+        config = config.with_overrides("run", agent=args.agent, seed=args.seed,
+                                       generations=args.generations, track=args.track)
+        config = config.with_overrides("evolution", population=args.cars)
+        config.check(args.config or "command line")
+        track = Track.from_file(config.run.track) if config.run.track else None
+        out = args.out or default_run_dir(config.run.agent, config.run.seed)
+        run_dir = RunDir.create(out, config, COLUMNS, force=args.force)
+        brain = Evolution(config.evolution, config.run.seed, config.car)
+        run_dir.save_state(brain.state())  # resumable from the very start
+        history = None
+    session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
+                      start_index=brain.generation, history=history)
+    return _train_loop(session, run_dir, config.run.generations, args.quiet)
+
+
+def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
+    import signal
+
+    from tqdm import tqdm
+
+    stop = {"asked": False}
+
+    def on_interrupt(signum, frame):
+        if stop["asked"]:
+            raise KeyboardInterrupt
+        stop["asked"] = True
+        print("\nracer: stopping after this generation (Ctrl+C again to stop now)",
+              file=sys.stderr)
+
+    previous = signal.signal(signal.SIGINT, on_interrupt)
+    left = max(0, total - session.index)
+    bar = tqdm(total=total, initial=session.index, disable=quiet, unit="gen",
+               dynamic_ncols=True, file=sys.stderr)
+    best = max((r["max"] for r in session.history.rows), default=0)
+
+    def on_row(row: dict) -> None:
+        nonlocal best
+        best = max(best, row["max"])
+        run_dir.record(row, session.brain, session.brain.state())
+        if row["index"] % 25 == 24:
+            run_dir.plot(session.history)
+        bar.set_postfix_str(f"best {best}, max {row['max']}, mean {row['mean']:.1f}, "
+                            f"{row['car_steps'] / max(row['wall_s'], 1e-9):,.0f} car-steps/s")
+        bar.update(1)
+
+    try:
+        session.run(left, on_row=on_row, should_stop=lambda: stop["asked"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        bar.close()
+        run_dir.close()
+        if len(session.history):
+            run_dir.plot(session.history)
+    rows = session.history.rows
+    summary = (f"{run_dir.path}: {len(rows)} generations, best {best}, "
+               f"last max {rows[-1]['max']} mean {rows[-1]['mean']:.1f}" if rows else
+               f"{run_dir.path}: no generation finished")
+    print(summary)
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from racer.agents.driver import NetworkDriver, PursuitBrain
+    from racer.agents.models import load_network, model_path
+    from racer.evaluate import evaluate, evaluation_tracks
+    from racer.track import Track
+
+    if (args.model is None) == (args.agent is None):
+        raise RacerError("eval takes a MODEL or --agent pursuit, one of the two")
+    _positive(args.tracks, "tracks")
+    if args.track:
+        tracks = [Track.from_file(args.track)]
+    else:
+        if not 0 <= args.seed or args.seed + args.tracks > 2**30:
+            raise RacerError("--seed and --tracks: seeds must lie in [0, 2**30), below the "
+                             "training seeds")
+        tracks = evaluation_tracks(args.tracks, args.seed)
+    if args.agent == "pursuit":
+        brain = PursuitBrain(1)
+    else:
+        networks, params = load_network(model_path(args.model))
+        brain = NetworkDriver(networks.subset(slice(0, 1)), params)
+    result = evaluate(brain, tracks)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        _report({k: v for k, v in result.items() if k != "scores"}, False)
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from racer.metrics import History, plot_history
+
+    run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        raise RacerError(f"{run_dir}: no such run directory")
+    history = History.read_csv(run_dir / "history.csv")
+    if not len(history):
+        raise RacerError(f"{run_dir / 'history.csv'}: no rows to plot yet")
+    figure = run_dir / "history.png"
+    plot_history(history, figure, title=run_dir.name)
+    print(figure)
+    return 0
 
 
 def _positive(value: int, name: str) -> int:

@@ -53,6 +53,18 @@ class MLPPopulation:
     def __len__(self) -> int:
         return len(self.genomes)
 
+    def subset(self, rows) -> MLPPopulation:
+        """The networks at ``rows`` (indices, a slice or a mask), as a new population."""
+        return MLPPopulation(self.genomes[rows].reshape(-1, self.genomes.shape[1]), self.shape,
+                             self.biases, self.hidden)
+
+    def repeat(self, n: int) -> MLPPopulation:
+        """A population of n copies of this one network."""
+        if len(self) != 1:
+            raise ValueError("only a single network can be repeated")
+        return MLPPopulation(np.repeat(self.genomes, n, axis=0), self.shape, self.biases,
+                             self.hidden)
+
     def layers(self) -> list[tuple[np.ndarray, np.ndarray | None]]:
         """Per layer (weights (N, in, out), biases (N, out) or None): views into genomes."""
         out, offset, n = [], 0, len(self.genomes)

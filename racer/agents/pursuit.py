@@ -27,7 +27,7 @@ class PursuitDriver:
     """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle."""
 
     def __init__(self, track, params: CarParams | None = None, *, corner_margin: float = 1.3,
-                 look_ahead: tuple[float, float] = (40.0, 6.0)) -> None:
+                 look_ahead: tuple[float, float] = (80.0, 6.0)) -> None:
         self.params = params or CarParams()
         self.look_ahead = look_ahead  # px: base + factor * speed
         self.points, self.heading, self.speed_plan = plan(track.centerline, self.params,

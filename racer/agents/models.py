@@ -1,0 +1,154 @@
+"""Model files: our network file (.npz), the original game's JSON saves, run directories.
+
+Our network file (``model.npz``, read with ``allow_pickle=False``) holds ``format`` =
+"racer-mlp", ``version``, ``genomes (n, P)`` float64, ``shape``, ``biases``, ``hidden``,
+``car`` (acceleration, friction, max_speed, rotation_speed) and ``generation``.
+
+The original game's save: ``{"settings": {"acceleration", "friction", "max_speed",
+"rotation_speed", "shape", ...}, "weights": [W1, W2, ...]}``, each W an (in, out) list of
+lists; no biases, linear hidden layers, sigmoid outputs, steer = 2 * out0 - 1.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size
+from racer.car.params import CarParams
+from racer.errors import ConfigError, RacerError
+from racer.files import atomic_write
+
+FORMAT, VERSION = "racer-mlp", 1
+CAR_KEYS = ("acceleration", "friction", "max_speed", "rotation_speed")
+
+
+class ModelError(RacerError):
+    """A file that is not a model racer can load."""
+
+
+def save_network(path: str | os.PathLike[str], networks: MLPPopulation, generation: int,
+                 params: CarParams) -> None:
+    """Write networks (usually one) and the car they drive as our .npz, atomically."""
+    arrays = {
+        "format": np.array(FORMAT), "version": np.array(VERSION),
+        "genomes": networks.genomes, "shape": np.array(networks.shape, dtype=np.int64),
+        "biases": np.array(networks.biases), "hidden": np.array(networks.hidden),
+        "car": np.array([getattr(params, k) for k in CAR_KEYS]),
+        "generation": np.array(generation, dtype=np.int64),
+    }
+    atomic_write(path, lambda temp: np.savez(temp, **arrays), suffix=".npz")
+
+
+def load_network(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams]:
+    """Our .npz or an original-game .json: the networks and the car they were trained on."""
+    source = str(path)
+    if Path(path).suffix.lower() == ".json":
+        return load_original_save(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise ModelError(f"{source}: no such file") from None
+    except IsADirectoryError:
+        raise ModelError(f"{source}: is a directory; a run directory holds model.npz") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
+        raise ModelError(f"{source}: not a racer model file ({_reason(error)})") from None
+    if str(arrays.get("format", "")) != FORMAT:
+        raise ModelError(f"{source}: not a racer network file (no format '{FORMAT}')")
+    try:
+        shape = [int(s) for s in arrays["shape"]]
+        biases, hidden = bool(arrays["biases"]), str(arrays["hidden"])
+        genomes = np.asarray(arrays["genomes"], dtype=np.float64)
+        car = dict(zip(CAR_KEYS, (float(v) for v in arrays["car"]), strict=True))
+    except KeyError as error:
+        raise ModelError(f"{source}: key {error.args[0]!r} missing") from None
+    except (TypeError, ValueError) as error:
+        raise ModelError(f"{source}: malformed ({error})") from None
+    _check_network(source, shape, hidden)
+    if genomes.ndim != 2 or genomes.shape[1] != genome_size(shape, biases):
+        raise ModelError(f"{source}: genomes of shape {genomes.shape} do not fit a "
+                         f"{'-'.join(map(str, shape))} network")
+    if not np.isfinite(genomes).all():
+        raise ModelError(f"{source}: weights hold NaN or infinity")
+    return MLPPopulation(genomes, shape, biases, hidden), _car(source, car)
+
+
+def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams]:
+    """The original game's JSON save: one network and its car settings."""
+    source = str(path)
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ModelError(f"{source}: no such file") from None
+    except IsADirectoryError:
+        raise ModelError(f"{source}: is a directory, not a saved network") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ModelError(f"{source}: not a JSON save ({_reason(error)})") from None
+    if not isinstance(data, dict) or "settings" not in data or "weights" not in data:
+        raise ModelError(f"{source}: an original-game save needs keys 'settings' and 'weights'")
+    settings, weights = data["settings"], data["weights"]
+    if not isinstance(settings, dict) or not isinstance(weights, list):
+        raise ModelError(f"{source}: 'settings' must be an object and 'weights' a list")
+    shape = settings.get("shape")
+    if not isinstance(shape, list) or not all(isinstance(s, int) for s in shape):
+        raise ModelError(f"{source}: settings.shape must be a list of layer sizes")
+    _check_network(source, shape, "linear")
+    if len(weights) != len(shape) - 1:
+        raise ModelError(f"{source}: {len(weights)} weight matrices for shape {shape}")
+    parts = []
+    for layer, (w, n_in, n_out) in enumerate(zip(weights, shape[:-1], shape[1:], strict=True)):
+        try:
+            matrix = np.array(w, dtype=np.float64)
+        except (TypeError, ValueError):
+            matrix = np.zeros(0)
+        if matrix.shape != (n_in, n_out) or not np.isfinite(matrix).all():
+            raise ModelError(f"{source}: weights[{layer}] must be {n_in} rows of {n_out} "
+                             "finite numbers")
+        parts.append(matrix.ravel())
+    car = {k: settings[k] for k in CAR_KEYS if k in settings}
+    for key, value in car.items():
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ModelError(f"{source}: settings.{key} = {value!r}; allowed: a number")
+    genome = np.concatenate(parts)[None, :]
+    return MLPPopulation(genome, shape, False, "linear"), _car(source, car)
+
+
+def model_path(path: str | os.PathLike[str]) -> Path:
+    """The model file a MODEL argument names: a run directory's model, or the file."""
+    path = Path(path)
+    if path.is_dir():
+        for name in ("model.npz", "model.pt"):
+            if (path / name).is_file():
+                return path / name
+        raise ModelError(f"{path}: not a run directory (no model.npz or model.pt)")
+    if not path.exists():
+        raise ModelError(f"{path}: no such file or run directory")
+    return path
+
+
+def _check_network(source: str, shape: list[int], hidden: str) -> None:
+    if len(shape) < 2 or shape[0] != 6 or shape[-1] != 2 or min(shape) < 1:
+        raise ModelError(f"{source}: network shape {shape}; allowed: 6 inputs, 2 outputs")
+    if hidden not in HIDDEN:
+        raise ModelError(f"{source}: hidden activation {hidden!r}; allowed: {', '.join(HIDDEN)}")
+
+
+def _car(source: str, values: dict) -> CarParams:
+    try:
+        return CarParams(**{k: float(v) for k, v in values.items()})
+    except ConfigError as error:
+        raise ModelError(f"{source}: {error}") from None
+    except (TypeError, ValueError, OverflowError) as error:  # pragma: no cover
+        raise ModelError(f"{source}: car settings ({error})") from None
+
+
+def _reason(error: BaseException) -> str:
+    text = str(error).splitlines()[0] if str(error) else type(error).__name__
+    return text if len(text) < 120 else text[:117] + "..."
+
+

@@ -1,0 +1,232 @@
+"""Every setting as a dataclass, filled from TOML, checked, and written back.
+
+A config file has one table per dataclass: ``[run]``, ``[car]``, ``[evolution]``. Each
+field's docstring says what it means; defaults are the paper's. Unknown keys and values
+out of range raise ConfigError naming the file, the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from racer.car.params import CarParams
+from racer.errors import ConfigError
+
+AGENTS = ("ea", "td3", "ddpg")
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    """The evolutionary algorithm (agents/evolution.py)."""
+
+    population: int = 40
+    """Networks per generation, one car each."""
+    parents: int = 3
+    """The best cars of a generation (checkpoints, then distance to the next) that breed."""
+    mutation_rate: float = 0.6
+    """Size of a mutation, as the original game means its "mutation rate": a mutated
+    weight moves by U(-rate / 2, rate / 2) (uniform), or by a normal step of the same
+    variance, sd = rate / sqrt(12) (gaussian)."""
+    mutation_share: float = 1.0
+    """Chance that each weight of a child mutates (the original game: every weight)."""
+    mutation: str = "uniform"
+    """The step's distribution: "uniform" (the original game) or "gaussian"."""
+    elitism: bool = False
+    """Keep the parents unmutated in the next generation."""
+    tracks_per_generation: int = 1
+    """Tracks each generation races, one after the other; a car's fitness is its total
+    (the paper: 1). More tracks select drivers that generalize rather than fit one."""
+    shape: tuple[int, ...] = (6, 4, 4, 2)
+    """Layer sizes, input first: 6 inputs (5 rays and speed), 2 outputs (steer, throttle)."""
+    hidden: str = "linear"
+    """Hidden-layer activation: linear, tanh, relu or sigmoid; outputs are sigmoids."""
+    biases: bool = False
+    """Give every layer biases (the original game's networks have none)."""
+    init_scale: float = 0.5
+    """First-generation weights are uniform in [-init_scale, init_scale]."""
+
+    def check(self, source: str) -> None:
+        _require(source, "evolution.population", self.population >= 2, "a whole number >= 2")
+        _require(source, "evolution.parents", 1 <= self.parents <= self.population,
+                 f"a whole number from 1 to population ({self.population})")
+        _require(source, "evolution.mutation_rate", self.mutation_rate >= 0.0, "a number >= 0")
+        _require(source, "evolution.mutation_share", 0.0 <= self.mutation_share <= 1.0,
+                 "a number in [0, 1]")
+        _require(source, "evolution.mutation", self.mutation in ("uniform", "gaussian"),
+                 "uniform or gaussian")
+        _require(source, "evolution.init_scale", self.init_scale > 0, "a number > 0")
+        _require(source, "evolution.tracks_per_generation", self.tracks_per_generation >= 1,
+                 "a whole number >= 1")
+        _require(source, "evolution.shape", len(self.shape) >= 2 and self.shape[0] == 6
+                 and self.shape[-1] == 2 and all(s >= 1 for s in self.shape),
+                 "a list of layer sizes from 6 to 2, e.g. [6, 4, 4, 2]")
+        _require(source, "evolution.hidden", self.hidden in ("linear", "tanh", "relu", "sigmoid"),
+                 "linear, tanh, relu or sigmoid")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One training run: which brain, how long, from which seed."""
+
+    agent: str = "ea"
+    """The brain that learns: ea, td3 or ddpg."""
+    seed: int = 0
+    """Seeds every track, network and mutation of the run: the same seed, the same run."""
+    generations: int = 1000
+    """EA: generations to run."""
+    episodes: int = 1000
+    """TD3 / DDPG: episodes to run."""
+    max_ticks: int = 1200
+    """Ticks per generation or episode (40 a second: 1200 = 30 s)."""
+    track: str = ""
+    """A track file (JSON or gates CSV) to train on every time; empty: a fresh seeded track
+    for every generation or episode."""
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything a run needs; ``configs/*.toml`` fill it."""
+
+    run: RunConfig = field(default_factory=RunConfig)
+    car: CarParams = field(default_factory=CarParams)
+    evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
+
+    def check(self, source: str = "config") -> Config:
+        r = self.run
+        _require(source, "run.agent", r.agent in AGENTS, ", ".join(AGENTS))
+        _require(source, "run.seed", 0 <= r.seed < 2**31, "a whole number in [0, 2**31)")
+        _require(source, "run.generations", r.generations >= 1, "a whole number >= 1")
+        _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")
+        _require(source, "run.max_ticks", r.max_ticks >= 1, "a whole number >= 1")
+        self.evolution.check(source)
+        return self
+
+    def with_overrides(self, section: str, **values: Any) -> Config:
+        """A copy with some fields of one section replaced (None values are skipped)."""
+        values = {k: v for k, v in values.items() if v is not None}
+        if not values:
+            return self
+        return replace(self, **{section: replace(getattr(self, section), **values)})
+
+
+def load_config(path: str | os.PathLike[str] | None) -> Config:
+    """The defaults, overlaid with the TOML file at path (when given), checked."""
+    if path is None:
+        return Config().check()
+    source = str(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{source}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{source}: is a directory, not a TOML file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{source}: not valid TOML ({error})") from None
+    except OSError as error:
+        raise ConfigError(f"{source}: cannot read ({error.strerror})") from None
+    return config_from_dict(data, source)
+
+
+def config_from_dict(data: dict, source: str = "config") -> Config:
+    """Build a Config from nested dicts as TOML gives them; errors name source and key."""
+    sections = {f.name: f for f in fields(Config)}
+    unknown = sorted(set(data) - set(sections))
+    if unknown:
+        raise ConfigError(f"{source}: unknown table [{unknown[0]}]; allowed: "
+                          + ", ".join(f"[{s}]" for s in sections))
+    built = {}
+    for name, f in sections.items():
+        table = data.get(name, {})
+        if not isinstance(table, dict):
+            raise ConfigError(f"{source}: {name} must be a table [{name}]")
+        built[name] = _section(f.default_factory, table, source, name)
+    return Config(**built).check(source)
+
+
+def _section(cls: type, table: dict, source: str, name: str) -> Any:
+    allowed = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ConfigError(f"{source}: unknown key {name}.{unknown[0]}; allowed: "
+                          + ", ".join(sorted(allowed)))
+    values = {}
+    for key, value in table.items():
+        default = allowed[key].default
+        if default is MISSING:
+            default = allowed[key].default_factory()  # type: ignore[misc]
+        values[key] = _coerce(value, default, source, f"{name}.{key}")
+    try:
+        return cls(**values)
+    except ConfigError as error:  # CarParams checks itself; say which file
+        raise ConfigError(f"{source}: {error}") from None
+
+
+def _coerce(value: Any, default: Any, source: str, key: str) -> Any:
+    """value, of the default's type (ints widen to floats), or ConfigError."""
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+        kind = "true or false"
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        kind = "a whole number"
+    elif isinstance(default, float):
+        ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(
+            value)
+        kind = "a finite number"
+        value = float(value) if ok else value
+    elif isinstance(default, str):
+        ok = isinstance(value, str)
+        kind = "a string"
+    elif isinstance(default, tuple):
+        ok = isinstance(value, list) and all(
+            isinstance(v, int) and not isinstance(v, bool) for v in value)
+        kind = "a list of whole numbers"
+        value = tuple(value) if ok else value
+    else:  # pragma: no cover - every field has one of the types above
+        ok, kind = True, ""
+    if not ok:
+        raise ConfigError(f"{source}: {key} = {value!r}; allowed: {kind}")
+    return value
+
+
+def _require(source: str, key: str, ok: bool, allowed: str) -> None:
+    if not ok:
+        raise ConfigError(f"{source}: {key} is out of range; allowed: {allowed}")
+
+
+def config_to_toml(config: Config) -> str:
+    """The whole config as TOML text that load_config reads back to an equal Config."""
+    lines = ["# racer run configuration: every setting, as this run used it", ""]
+    for section in fields(config):
+        lines.append(f"[{section.name}]")
+        value = getattr(config, section.name)
+        assert is_dataclass(value)
+        for f in fields(value):
+            lines.append(f"{f.name} = {_toml_value(getattr(value, f.name))}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")  # pragma: no cover
+
+
+def write_config(config: Config, path: str | os.PathLike[str]) -> None:
+    """Write config.toml atomically."""
+    from racer.files import atomic_write_text
+
+    atomic_write_text(Path(path), config_to_toml(config))

@@ -1,0 +1,49 @@
+"""`racer eval`: one car, 30 s, on each of N tracks that training never saw."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from racer.agents.base import Brain
+from racer.track import Track, generate_track
+from racer.training import TRAIN_SEED_BASE
+from racer.world import EPISODE_TICKS, World
+
+
+def evaluation_tracks(n: int, seed: int = 0) -> list[Track]:
+    """Tracks of seeds seed .. seed + n - 1, all below the training seeds."""
+    if seed < 0 or seed + n > TRAIN_SEED_BASE:
+        raise ValueError(f"evaluation seeds must lie in [0, {TRAIN_SEED_BASE})")
+    return [generate_track(s) for s in range(seed, seed + n)]
+
+
+def evaluate(brain: Brain, tracks: Iterable[Track], max_ticks: int = EPISODE_TICKS) -> dict:
+    """Drive ``brain`` (one car) on each track for max_ticks; the checkpoints it reached.
+
+    Returns mean, median, min, max (checkpoints), lap_share (tracks with a full lap),
+    crash_share, tracks, and the per-track scores."""
+    scores, laps, crashes = [], [], []
+    for track in tracks:
+        world = World(track, 1, brain.params, max_ticks=max_ticks)
+        brain.start(world)
+        obs = world.observe()
+        done = False
+        while not done:
+            obs, _, _, done = world.step(brain.act(obs))
+        score = int(world.score[0])
+        scores.append(score)
+        laps.append(score >= len(track.checkpoints))
+        crashes.append(not world.alive[0])
+    values = np.array(scores, dtype=float)
+    return {
+        "mean": float(values.mean()),
+        "median": float(np.median(values)),
+        "min": int(values.min()),
+        "max": int(values.max()),
+        "lap_share": float(np.mean(laps)),
+        "crash_share": float(np.mean(crashes)),
+        "tracks": len(scores),
+        "scores": scores,
+    }

@@ -1,0 +1,64 @@
+"""The Session: one loop for every brain, tick by tick or generation by generation."""
+
+import numpy as np
+
+from racer.agents.driver import PursuitBrain
+from racer.agents.evolution import Evolution
+from racer.config import EvolutionConfig
+from racer.track import generate_track
+from racer.training import COLUMNS, TRAIN_SEED_BASE, Session, track_seed
+
+
+def test_training_tracks_are_seeded_from_the_run_and_the_index_above_evaluation_seeds():
+    seeds = {track_seed(7, i) for i in range(200)}
+    assert len(seeds) == 200 and min(seeds) >= TRAIN_SEED_BASE and max(seeds) < 2**31
+    assert track_seed(7, 3) == track_seed(7, 3) != track_seed(8, 3)
+
+
+def test_tick_by_tick_gives_the_same_rows_as_run():
+    config = EvolutionConfig()
+    by_run = Session(Evolution(config, seed=3), seed=3).run(2)
+    session, rows, ticks = Session(Evolution(config, seed=3), seed=3), [], 0
+    while len(rows) < 2:
+        row = session.tick()
+        ticks += 1
+        if row is not None:
+            rows.append(row)
+    keep = [c for c in COLUMNS if c != "wall_s"]
+    assert [[r[c] for c in keep] for r in rows] == [[r[c] for c in keep] for r in by_run]
+
+
+def test_a_row_records_the_generation():
+    session = Session(Evolution(EvolutionConfig(), seed=0), seed=0)
+    row = session.run(1)[0]
+    assert tuple(row) == COLUMNS and row["index"] == 0
+    assert row["track_seed"] == track_seed(0, 0) == session.world.track.seed
+    assert row["max"] == session.world.score.max() and row["car_steps"] > 0
+    assert len(session.history) == 1 and session.history.last["max"] == row["max"]
+
+
+def test_a_fixed_track_is_raced_every_generation():
+    track = generate_track(12)
+    session = Session(PursuitBrain(2), seed=0, track=track, max_ticks=300)
+    rows = session.run(2)
+    assert session.world.track is track and all(r["track_seed"] == -1 for r in rows)
+    assert rows[0]["max"] == rows[1]["max"] > 0
+
+
+def test_should_stop_ends_the_run_between_generations():
+    session = Session(PursuitBrain(1), seed=0, max_ticks=50)
+    asked = iter([False, False, True])
+    rows = session.run(10, should_stop=lambda: next(asked))
+    assert len(rows) == 2 and not session.running
+
+
+def test_observe_sees_every_tick():
+    seen = []
+
+    class Recorder(PursuitBrain):
+        def observe(self, obs, actions, result):
+            seen.append((obs.shape, actions.shape, result.obs.shape))
+
+    Session(Recorder(3), seed=0, max_ticks=20).run(1)
+    assert seen == [((3, 6), (3, 2), (3, 6))] * 20
+    assert np.all(np.isfinite(seen[0][0]))
