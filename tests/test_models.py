@@ -16,7 +16,8 @@ from racer.world import World
 
 def original_save(tmp_path, shape=(6, 4, 3, 2), **settings):
     rng = np.random.default_rng(0)
-    weights = [rng.uniform(-1, 1, (a, b)).tolist() for a, b in zip(shape[:-1], shape[1:])]
+    weights = [rng.uniform(-1, 1, (a, b)).tolist() for a, b in
+               zip(shape[:-1], shape[1:], strict=True)]
     data = {"settings": {"name": "test", "acceleration": 2, "max_speed": 35,
                          "rotation_speed": 3.5, "shape": list(shape), "max_score": 77,
                          "gen_count": 24, "friction": 0.95, **settings},
