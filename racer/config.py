@@ -36,11 +36,12 @@ class EvolutionConfig:
     """Chance that each weight of a child mutates (the original game: every weight)."""
     mutation: str = "uniform"
     """The step's distribution: "uniform" (the original game) or "gaussian"."""
-    elitism: bool = False
-    """Keep the parents unmutated in the next generation."""
-    tracks_per_generation: int = 1
+    elitism: bool = True
+    """Keep the parents unmutated in the next generation (the paper: false)."""
+    tracks_per_generation: int = 8
     """Tracks each generation races, one after the other; a car's fitness is its total
-    (the paper: 1). More tracks select drivers that generalize rather than fit one."""
+    (the paper: 1). On one track the EA selects drivers that fit that track: after 50
+    generations they score 45% of the pursuit driver on unseen tracks; on 8, about 100%."""
     shape: tuple[int, ...] = (6, 4, 4, 2)
     """Layer sizes, input first: 6 inputs (5 rays and speed), 2 outputs (steer, throttle)."""
     hidden: str = "linear"
@@ -90,7 +91,9 @@ class RunConfig:
 
 @dataclass(frozen=True)
 class Config:
-    """Everything a run needs; ``configs/*.toml`` fill it."""
+    """Everything a run needs; ``configs/*.toml`` fill it. The defaults are the paper's
+    numbers, but for two additions to the EA that make it generalize (see
+    EvolutionConfig.tracks_per_generation); configs/ea_paper.toml is the paper exactly."""
 
     run: RunConfig = field(default_factory=RunConfig)
     car: CarParams = field(default_factory=CarParams)

@@ -10,7 +10,7 @@ from racer.agents.evolution import Evolution, breed, mutate, rank
 from racer.config import EvolutionConfig
 from racer.training import Session
 
-PAPER = EvolutionConfig()
+PAPER = EvolutionConfig(elitism=False, tracks_per_generation=1)  # configs/ea_paper.toml
 
 
 def test_rank_puts_more_checkpoints_first_and_breaks_ties_by_distance():

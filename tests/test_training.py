@@ -16,7 +16,7 @@ def test_training_tracks_are_seeded_from_the_run_and_the_index_above_evaluation_
 
 
 def test_tick_by_tick_gives_the_same_rows_as_run():
-    config = EvolutionConfig()
+    config = EvolutionConfig(tracks_per_generation=1)
     by_run = Session(Evolution(config, seed=3), seed=3).run(2)
     session, rows, ticks = Session(Evolution(config, seed=3), seed=3), [], 0
     while len(rows) < 2:
@@ -29,7 +29,7 @@ def test_tick_by_tick_gives_the_same_rows_as_run():
 
 
 def test_a_row_records_the_generation():
-    session = Session(Evolution(EvolutionConfig(), seed=0), seed=0)
+    session = Session(Evolution(EvolutionConfig(tracks_per_generation=1), seed=0), seed=0)
     row = session.run(1)[0]
     assert tuple(row) == COLUMNS and row["index"] == 0
     assert row["track_seed"] == track_seed(0, 0) == session.world.track.seed

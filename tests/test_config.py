@@ -1,0 +1,60 @@
+"""Settings: defaults, TOML files, round trips and errors that name the file and key."""
+
+from pathlib import Path
+
+import pytest
+
+from racer.config import Config, config_to_toml, load_config
+from racer.errors import ConfigError
+
+CONFIGS = sorted(Path(__file__).parent.parent.joinpath("configs").glob("*.toml"))
+
+
+def test_the_defaults_hold_the_papers_numbers_plus_two_that_generalize():
+    config = Config()
+    e = config.evolution
+    assert (e.population, e.parents, e.mutation_rate, e.shape) == (40, 3, 0.6, (6, 4, 4, 2))
+    assert (e.mutation, e.mutation_share, e.hidden, e.biases) == ("uniform", 1.0, "linear",
+                                                                  False)
+    assert (e.elitism, e.tracks_per_generation) == (True, 8)
+    assert (config.car.acceleration, config.car.friction, config.car.max_speed,
+            config.car.rotation_speed) == (1.0, 0.95, 30.0, 4.0)
+    assert config.run.max_ticks == 1200
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.name for p in CONFIGS])
+def test_every_preset_loads_and_round_trips(path, tmp_path):
+    config = load_config(path)
+    copy = tmp_path / "config.toml"
+    copy.write_text(config_to_toml(config))
+    assert load_config(copy) == config
+
+
+def test_the_paper_preset_is_the_papers_setup():
+    paper = load_config(Path(__file__).parent.parent / "configs" / "ea_paper.toml")
+    assert paper.evolution == Config().evolution.__class__(
+        elitism=False, tracks_per_generation=1)
+
+
+@pytest.mark.parametrize("text,needle", [
+    ("[evolution]\nshape = [6, 4, 3]\n", "evolution.shape"),
+    ("[evolution]\nparents = 50\n", "evolution.parents"),
+    ("[evolution]\nmutation = 'cauchy'\n", "uniform or gaussian"),
+    ("[evolution]\nelitism = 1\n", "true or false"),
+    ("[tea]\nsugar = 2\n", "unknown table [tea]"),
+    ("[car]\nmax_speed = 0\n", "max_speed"),
+    ("[run]\nagent = 'dqn'\n", "ea, td3, ddpg"),
+])
+def test_bad_values_name_the_file_the_key_and_what_is_allowed(tmp_path, text, needle):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    assert needle in str(error.value) and str(path) in str(error.value)
+
+
+def test_missing_and_directory_configs_are_errors(tmp_path):
+    with pytest.raises(ConfigError, match="no such file"):
+        load_config(tmp_path / "none.toml")
+    with pytest.raises(ConfigError, match="is a directory"):
+        load_config(tmp_path)
