@@ -49,7 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Train headless. Ctrl+C stops after the current "
                            "generation with everything saved; --resume DIR continues it.")
     train.add_argument("--agent", choices=["ea"], default="ea", help="the brain (default ea)")
-    train.add_argument("--config", metavar="TOML", help="settings (default: the paper's)")
+    train.add_argument("--config", metavar="TOML",
+                       help="settings (default: configs/ea.toml's, built in)")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
     train.add_argument("--cars", type=int, help="cars per generation (EA: the population, 40)")
     train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")

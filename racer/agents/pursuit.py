@@ -23,13 +23,27 @@ STEP = 8.0
 """Spacing (px) of the resampled centre line the driver plans on."""
 
 
-class PursuitDriver:
-    """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle."""
+MARGINS = (2.2, 1.9, 1.7, 1.5, 1.3, 1.1, 0.9)
+"""Corner margins the driver practises with, boldest first (see plan)."""
 
-    def __init__(self, track, params: CarParams | None = None, *, corner_margin: float = 1.3,
-                 look_ahead: tuple[float, float] = (80.0, 6.0)) -> None:
+
+class PursuitDriver:
+    """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle.
+
+    corner_margin: how much faster than the centre line's curvature allows the plan takes
+    a bend (the car cuts inside it). None: practise first, as a driver who knows the track
+    would: race the track alone with each of MARGINS, boldest first, and keep the first
+    that stays clear of the walls for the whole episode.
+    """
+
+    def __init__(self, track, params: CarParams | None = None, *,
+                 corner_margin: float | None = None,
+                 look_ahead: tuple[float, float] = (80.0, 6.0), ticks: int = 1200) -> None:
         self.params = params or CarParams()
         self.look_ahead = look_ahead  # px: base + factor * speed
+        if corner_margin is None:
+            corner_margin = practise(track, self.params, look_ahead, ticks)
+        self.corner_margin = corner_margin
         self.points, self.heading, self.speed_plan = plan(track.centerline, self.params,
                                                           corner_margin)
 
@@ -55,6 +69,20 @@ class PursuitDriver:
     def act_world(self, world) -> np.ndarray:
         """Actions (N, 2) for the cars of a World."""
         return self.act(world.x, world.y, world.angle, world.speed)
+
+
+def practise(track, params: CarParams, look_ahead: tuple[float, float], ticks: int) -> float:
+    """The boldest of MARGINS that drives the track for ``ticks`` without a crash."""
+    from racer.world import World
+
+    for margin in MARGINS:
+        world = World(track, 1, params, max_ticks=ticks)
+        driver = PursuitDriver(track, params, corner_margin=margin, look_ahead=look_ahead)
+        while not world.step(driver.act_world(world)).done:
+            pass
+        if world.alive[0]:
+            return margin
+    return MARGINS[-1]
 
 
 def plan(centerline: np.ndarray, params: CarParams,
