@@ -1,4 +1,4 @@
-"""The command line: `racer [play]`, `racer bench sim`. Every command has --help.
+"""The command line: `racer [play]`, `train`, `eval`, `plot`, `bench`. Every command has --help.
 
 User errors (RacerError) print one line, `racer: error: ...`, and exit with status 2.
 """
@@ -34,15 +34,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    play = sub.add_parser("play", help="race on a track (headless demo until the window lands)",
-                          description="Race one seeded track: the scripted pursuit driver and "
-                          "random networks, headless. The desktop window comes with the app.")
-    play.add_argument("--seed", type=int, default=0, help="track seed (default 0)")
-    play.add_argument("--cars", type=int, default=40, help="cars on the track (default 40)")
+    play = sub.add_parser("play", help="open the window: pick a mode, watch cars learn",
+                          description="Open the window. Without --agent or --load it starts "
+                          "at the mode picker. F1 in the window lists the keys.")
+    play.add_argument("--agent", choices=["ea", "human", "pursuit"],
+                      help="start this mode at once: ea (evolution), human (drive yourself), "
+                      "pursuit (the scripted driver)")
+    play.add_argument("--load", metavar="PATH",
+                      help="watch this model: a run directory, model.npz or original save")
+    play.add_argument("--seed", type=int, default=0, help="run and track seed (default 0)")
+    play.add_argument("--speed", default="1", choices=["0.5", "1", "2", "4", "8", "16", "32",
+                                                       "64", "max"],
+                      help="simulation speed (default 1); [ and ] change it in the window")
+    play.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV to race on")
+    play.add_argument("--debug", action="store_true", help="start with the debug view (D) on")
+    play.add_argument("--headless", action="store_true",
+                      help="no screen: run in pyglet's headless mode (EGL), for CI and pictures")
     play.add_argument("--ticks", type=int, default=1200,
-                      help="ticks to run, 40 per second (default 1200 = 30 s)")
-    play.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV instead of a seed")
-    play.add_argument("--json", action="store_true", help="print one JSON object")
+                      help="--headless: ticks to run, 40 per second (default 1200 = 30 s)")
+    play.add_argument("--screenshot", metavar="PNG", help="--headless: save the last frame")
+    play.add_argument("--json", action="store_true", help="--headless: print one JSON object")
     play.set_defaults(run=_play)
 
     train = sub.add_parser("train", help="train a brain headless, recording a run directory",
@@ -245,15 +256,30 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _play(args: argparse.Namespace) -> int:
-    from racer.demo import headless_race
+    from racer.track import Track
+    from racer.ui.launch import display_available, launch
 
-    _positive(args.cars, "cars")
     _positive(args.ticks, "ticks")
-    result = headless_race(seed=args.seed, cars=args.cars, ticks=args.ticks, track_file=args.track)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        print(result["summary"])
+    track = Track.from_file(args.track) if args.track else None
+    mode = "watch" if args.load else args.agent
+    speed = args.speed if args.speed == "max" else float(args.speed)
+    if speed != "max" and speed.is_integer():
+        speed = int(speed)
+    if not args.headless and not display_available():
+        from racer.demo import headless_demo
+
+        print("racer: no display here (DISPLAY is not set), so no window: running the "
+              "headless training demo instead. For a picture: racer play --headless "
+              "--agent ea --screenshot race.png", file=sys.stderr)
+        print(headless_demo(seed=args.seed, track=track))
+        return 0
+    result = launch(mode=mode, load=args.load, seed=args.seed, speed=speed, track=track,
+                    headless=args.headless, ticks=args.ticks, screenshot=args.screenshot,
+                    debug=args.debug)
+    if result is not None:
+        if "message" in result:
+            raise RacerError(result["message"])
+        _report(result, args.json)
     return 0
 
 

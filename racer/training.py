@@ -51,12 +51,20 @@ class Session:
         self.world = World(self._next_track, brain.n_cars, brain.params, max_ticks=max_ticks,
                            backend=backend)
         self._obs: np.ndarray | None = None
+        self.last_actions: np.ndarray | None = None
+        """The actions (N, 2) of the latest tick, for the window's debug view."""
         self.round = 0
         """Round of the current generation: a brain may race several tracks per generation."""
         self._rounds: list[dict] = []
 
     def track_for(self, index: int, round_: int = 0) -> Track:
         return self.fixed_track or generate_track(track_seed(self.seed, index, round_))
+
+    def restart(self, track: Track | None = None) -> None:
+        """Start the current generation's round over, on ``track`` when given (the window's
+        "new track" key); the cars' progress in this round is dropped."""
+        self._next_track = track
+        self._obs = None
 
     @property
     def running(self) -> bool:
@@ -72,6 +80,7 @@ class Session:
         actions = self.brain.act(obs)
         live = self.world.n_alive
         result = self.world.step(actions)
+        self.last_actions = actions
         self.brain.observe(obs, actions, result)
         self._car_steps += live
         self._obs = result.obs

@@ -1,6 +1,7 @@
 """The command line as a user meets it: output, JSON, exit status, one-line errors."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -21,25 +22,34 @@ def test_bench_sim_prints_car_steps_and_ticks_per_second_as_json(capsys):
     assert result["episodes"] >= 1
 
 
-def test_play_runs_a_headless_race_and_says_so(capsys):
-    assert main(["play", "--seed", "2", "--cars", "3", "--ticks", "400", "--json"]) == 0
+def test_play_headless_runs_the_window_and_measures_it(tmp_path, capsys):
+    shot = tmp_path / "race.png"
+    assert main(["play", "--headless", "--agent", "ea", "--ticks", "120", "--screenshot",
+                 str(shot), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["ticks"] == 400 and result["pursuit_score"] > 10
-    assert "headless" in result["summary"]
+    assert result["ticks"] >= 120 and result["frames"] > 0 and result["mode"] == "ea"
+    assert shot.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_play_on_a_track_file(tmp_path, capsys):
-    from racer.track import generate_track
+def test_play_headless_without_a_mode_pictures_the_picker(tmp_path, capsys):
+    shot = tmp_path / "picker.png"
+    assert main(["play", "--headless", "--screenshot", str(shot), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mode"] == "picker" and shot.exists()
 
-    path = tmp_path / "mine.json"
-    generate_track(9).save(path)
-    assert main(["play", "--track", str(path), "--cars", "2", "--ticks", "100"]) == 0
-    assert "mine.json" in capsys.readouterr().out
+
+def test_play_without_a_display_says_so_and_runs_the_headless_demo():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    done = subprocess.run([sys.executable, "-m", "racer.cli"], capture_output=True,
+                          text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    assert "no display" in done.stderr and "generation 10" in done.stdout
+    assert "pursuit driver" in done.stdout
 
 
 @pytest.mark.parametrize("args,needle", [
     (["play", "--track", "no/such/track.json"], "no/such/track.json"),
-    (["play", "--cars", "0"], "--cars"),
+    (["play", "--headless", "--ticks", "0"], "--ticks"),
+    (["play", "--headless", "--screenshot", "no/such/dir/x.png"], "--screenshot"),
     (["bench", "sim", "--seconds", "0"], "--seconds"),
 ])
 def test_user_errors_print_one_line_and_exit_2(args, needle):

@@ -1,0 +1,60 @@
+"""The camera: which part of the world the window shows, and how it moves.
+
+It follows a car smoothly (an exponential approach, so the picture never jumps), or
+stays where the user drags it (free camera). ``view(width, height)`` is the matrix that
+maps world px (y up) to window px, for ``window.view``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pyglet.math import Mat4, Vec3
+
+MIN_ZOOM, MAX_ZOOM = 0.08, 3.0
+
+
+class Camera:
+    def __init__(self, x: float = 0.0, y: float = 0.0, zoom: float = 0.6) -> None:
+        self.x, self.y, self.zoom = x, y, zoom
+        self.free = False
+        """True: the camera stays where the user dragged it; False: it follows a car."""
+        self.smoothing = 6.0
+        """How fast the camera closes on its target, per second (higher: snappier)."""
+
+    def follow(self, x: float, y: float, dt: float) -> None:
+        """Move towards (x, y) px, unless free."""
+        if self.free:
+            return
+        k = 1.0 - math.exp(-self.smoothing * dt)
+        self.x += (float(x) - self.x) * k
+        self.y += (float(y) - self.y) * k
+
+    def jump(self, x: float, y: float) -> None:
+        self.x, self.y = float(x), float(y)
+
+    def drag(self, dx: float, dy: float) -> None:
+        """The mouse moved (dx, dy) window px with a button down: move the world with it."""
+        self.free = True
+        self.x -= dx / self.zoom
+        self.y -= dy / self.zoom
+
+    def zoom_by(self, factor: float) -> None:
+        self.zoom = min(MAX_ZOOM, max(MIN_ZOOM, self.zoom * factor))
+
+    def fit(self, bounds: tuple[float, float, float, float], width: int, height: int) -> None:
+        """Show the whole of bounds (xmin, ymin, xmax, ymax) px."""
+        xmin, ymin, xmax, ymax = bounds
+        self.jump((xmin + xmax) / 2, (ymin + ymax) / 2)
+        self.zoom = min(MAX_ZOOM, max(MIN_ZOOM, 0.95 * min(width / (xmax - xmin),
+                                                              height / (ymax - ymin))))
+
+    def view(self, width: int, height: int) -> Mat4:
+        x, y, zoom = float(self.x), float(self.y), float(self.zoom)  # no numpy scalars for GL
+        return (Mat4.from_translation(Vec3(width / 2, height / 2, 0))
+                @ Mat4.from_scale(Vec3(zoom, zoom, 1))
+                @ Mat4.from_translation(Vec3(-x, -y, 0)))
+
+    def to_world(self, sx: float, sy: float, width: int, height: int) -> tuple[float, float]:
+        """The world point under window pixel (sx, sy)."""
+        return (self.x + (sx - width / 2) / self.zoom, self.y + (sy - height / 2) / self.zoom)

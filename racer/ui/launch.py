@@ -1,0 +1,54 @@
+"""Start the window: the one place that sets pyglet's options before pyglet.window loads."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from racer.errors import RacerError
+
+
+def display_available() -> bool:
+    """Whether a window can open on a screen (X11 or Wayland) here."""
+    if sys.platform != "linux":
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def launch(*, mode: str | None, load: str | None, seed: int, speed, track, headless: bool,
+           ticks: int | None = None, screenshot: str | None = None,
+           debug: bool = False) -> dict | None:
+    """Open the app. Headless: run ``ticks`` ticks (or draw the picker once), save the
+    screenshot, return the measured frames; else run the event loop until the window
+    closes."""
+    if screenshot is not None:
+        shot = Path(screenshot)
+        if shot.suffix.lower() != ".png" or not shot.parent.is_dir():
+            raise RacerError(f"--screenshot {screenshot}: must be a .png path in an existing "
+                             "directory")
+    import pyglet
+
+    pyglet.options["headless"] = headless
+    from racer.ui.app import App, AppOptions
+
+    options = AppOptions(mode=mode, load=load, seed=seed, speed=speed, track=track)
+    try:
+        app = App(options, visible=not headless)
+    except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
+        raise RacerError(f"cannot open a window: {error}; try --headless") from None
+    app.debug = debug
+    if headless:
+        result = app.run_frames(ticks=ticks if app.page == "race" else None,
+                                frames=None if app.page == "race" else 1)
+        if screenshot is not None:
+            app.screenshot(screenshot)
+            result["screenshot"] = screenshot
+        result["mode"] = app.mode.key if app.mode else "picker"
+        if app.page == "menu" and app.menu.message:
+            result["message"] = app.menu.message
+        app.close()
+        return result
+    pyglet.clock.schedule(app.update)
+    pyglet.app.run(1 / 60)
+    return None

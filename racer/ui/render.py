@@ -1,0 +1,554 @@
+"""Drawing the race: the track, the cars and the debug overlay, in world coordinates.
+
+Everything here is drawn in world px (x right, y up, angles in degrees counter-clockwise
+from +x); the camera sets ``window.view`` to map the world onto the screen, so nothing in
+this module transforms anything itself. Each view owns one ``pyglet.graphics.Batch``:
+
+- :class:`TrackView`: the static track (grass, asphalt, white edge lines, red and white
+  kerbs on the bends, the chequered start line), one vertex list built once per track and
+  drawn in one call;
+- :class:`CarsView`: N tinted car sprites, the selected car's highlight ring and optional
+  labels, moved from the world's arrays each frame without making new shapes;
+- :class:`DebugView`: the walls as thin lines, every checkpoint as a dot, the selected
+  car's next checkpoint, its 5 rays to where they hit and its crash disc.
+
+Draw them in that order: track, cars, debug. The geometry is plain numpy: triangles
+``(T, 3, 2)`` px with one RGBA colour each, flattened into a ``GL_TRIANGLES`` vertex list
+drawn by a small flat-colour shader of our own.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pyglet
+from pyglet import gl
+
+from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, RAY_ENDS
+
+if TYPE_CHECKING:
+    from racer.track import Track
+    from racer.world import World
+
+ASSETS = Path(__file__).resolve().parents[2] / "assets"
+"""The sprites and icon made by ``assets/make_assets.py``."""
+
+Colour = tuple[int, int, int] | tuple[int, int, int, int]
+
+GRASS: Colour = (86, 164, 78)
+GRASS_STRIPE: Colour = (80, 154, 72)
+"""Every other band of mown grass."""
+ASPHALT: Colour = (92, 96, 106)
+EDGE: Colour = (246, 246, 246)
+KERB_RED: Colour = (214, 52, 52)
+KERB_WHITE: Colour = (250, 250, 250)
+START: Colour = (250, 250, 250)
+START_DARK: Colour = (30, 30, 34)
+"""The dark squares of the chequered start line (START is the light ones)."""
+CHECKPOINT: Colour = (255, 214, 64, 210)
+NEXT_CHECKPOINT: Colour = (64, 220, 255, 255)
+RAY: Colour = (255, 236, 90, 230)
+HIT: Colour = (255, 64, 64, 255)
+DEBUG_WALL: Colour = (20, 24, 32, 255)
+HIGHLIGHT: Colour = (255, 220, 40, 255)
+"""The ring round the selected car."""
+
+CAR_COLOURS: tuple[Colour, ...] = (
+    (230, 57, 70),    # red
+    (40, 120, 230),   # blue
+    (255, 190, 30),   # yellow
+    (40, 180, 90),    # green
+    (255, 120, 30),   # orange
+    (150, 80, 220),   # purple
+    (30, 200, 210),   # cyan
+    (240, 90, 180),   # pink
+    (250, 250, 250),  # white
+    (60, 60, 70),     # black
+)
+"""Tints of the (white) car sprite, car i takes ``CAR_COLOURS[i % 10]``."""
+
+CRASHED_OPACITY = 70
+"""Opacity (of 255) of a crashed car."""
+EDGE_WIDTH = 6.0
+"""Width of the white line along each wall, on the road side, px."""
+KERB_WIDTH = 18.0
+"""Width of a kerb, outside the wall, px."""
+KERB_BLOCK = 32.0
+"""Length of one red or white kerb block along the wall, px (about)."""
+KERB_MIN_CURVATURE = 1.0 / 800.0
+"""A cross-section whose centre line bends tighter than a 800 px radius gets kerbs, 1/px."""
+START_SQUARE = 24.0
+"""Side of a square of the chequered start line, px (about: a whole number fit the road)."""
+GRASS_MARGIN = 4000.0
+"""Grass reaches this far (plus the track's own size) beyond the track's bounds, px."""
+GRASS_BAND = 256.0
+"""Width of a band of mown grass, px."""
+
+_VERTEX_SOURCE = """#version 150 core
+in vec2 position;
+in vec4 colors;
+out vec4 vertex_colors;
+
+uniform WindowBlock
+{
+    mat4 projection;
+    mat4 view;
+} window;
+
+void main()
+{
+    gl_Position = window.projection * window.view * vec4(position, 0.0, 1.0);
+    vertex_colors = colors;
+}
+"""
+
+_FRAGMENT_SOURCE = """#version 150 core
+in vec4 vertex_colors;
+out vec4 final_colors;
+
+void main()
+{
+    final_colors = vertex_colors;
+}
+"""
+
+
+def flat_shader() -> pyglet.graphics.shader.ShaderProgram:
+    """The flat-colour shader (attributes ``position`` vec2 px, ``colors`` vec4), one per
+    GL context (pyglet caches programs by source)."""
+    return pyglet.gl.current_context.create_program(
+        (_VERTEX_SOURCE, "vertex"), (_FRAGMENT_SOURCE, "fragment")
+    )
+
+
+class MeshGroup(pyglet.graphics.Group):
+    """Binds the flat shader; with ``blend``, enables alpha blending (opaque geometry
+    draws faster without: a software renderer fills the screen about twice as fast)."""
+
+    def __init__(self, program: pyglet.graphics.shader.ShaderProgram, order: int = 0,
+                 parent: pyglet.graphics.Group | None = None, *, blend: bool = True) -> None:
+        super().__init__(order, parent)
+        self.program = program
+        self.blend = blend
+
+    def set_state(self) -> None:
+        self.program.use()
+        if self.blend:
+            gl.glEnable(gl.GL_BLEND)
+            gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+
+    def unset_state(self) -> None:
+        if self.blend:
+            gl.glDisable(gl.GL_BLEND)
+        self.program.stop()
+
+    def __eq__(self, other: object) -> bool:
+        # pyglet's Group compares class, order and parent only: a batch would merge a
+        # blending and a non-blending MeshGroup of the same order.
+        return (isinstance(other, MeshGroup) and self.order == other.order
+                and self.parent == other.parent and self.program == other.program
+                and self.blend == other.blend)
+
+    def __hash__(self) -> int:
+        return hash((self.order, self.parent, self.program, self.blend))
+
+
+# ---------------------------------------------------------------------- geometry (numpy)
+
+
+def _rgba(colour: Colour) -> tuple[int, int, int, int]:
+    return (*colour[:3], colour[3] if len(colour) == 4 else 255)  # type: ignore[return-value]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v (n, 2)`` scaled to length 1 (zero rows stay zero)."""
+    n = np.hypot(v[:, 0], v[:, 1])[:, None]
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def quads(a0: np.ndarray, b0: np.ndarray, a1: np.ndarray, b1: np.ndarray) -> np.ndarray:
+    """``(2n, 3, 2)`` triangles filling the n quads with corners ``a0, b0, b1, a1``, each
+    ``(n, 2)`` (a0 -> a1 along one side, b0 -> b1 along the other)."""
+    t0 = np.stack([a0, b0, a1], axis=1)
+    t1 = np.stack([a1, b0, b1], axis=1)
+    return np.stack([t0, t1], axis=1).reshape(-1, 3, 2)
+
+
+def closed_strip(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``(2P, 3, 2)`` triangles filling the closed strip between polylines ``p`` and ``q``
+    ``(P, 2)`` matched index by index (P-1 joins 0)."""
+    return quads(p, q, np.roll(p, -1, axis=0), np.roll(q, -1, axis=0))
+
+
+def discs(centres: np.ndarray, radius: float, segments: int = 16) -> np.ndarray:
+    """``(n * segments, 3, 2)`` triangle fans: a disc of ``radius`` px round each centre."""
+    a = np.linspace(0.0, 2.0 * math.pi, segments + 1)
+    rim = radius * np.stack([np.cos(a), np.sin(a)], axis=1)  # (segments + 1, 2)
+    fan = np.stack([np.zeros((segments, 2)), rim[:-1], rim[1:]], axis=1)  # (segments, 3, 2)
+    centres = np.asarray(centres, dtype=float).reshape(-1, 1, 1, 2)
+    return (centres + fan).reshape(-1, 3, 2)
+
+
+def ring(radius: float, width: float, segments: int = 48,
+         centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """``(2 * segments, 3, 2)`` triangles: a ring of ``width`` px centred on ``radius``."""
+    a = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
+    u = np.stack([np.cos(a), np.sin(a)], axis=1)
+    return closed_strip(u * (radius + width / 2), u * (radius - width / 2)) + np.asarray(centre)
+
+
+def segments_as_lines(starts: np.ndarray, ends: np.ndarray, thickness: float) -> np.ndarray:
+    """``(2n, 3, 2)`` triangles: each segment ``starts[i] -> ends[i]`` as a rectangle
+    ``thickness`` px wide, extended by half the thickness at both ends (so joints close)."""
+    d = _unit(ends - starts) * (thickness / 2)
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    a, b = starts - d, ends + d
+    return quads(a + n, a - n, b + n, b - n)
+
+
+def centre_curvature(centre: np.ndarray) -> np.ndarray:
+    """``(P,)`` signed curvature (1/px, positive = turning left) of the closed polyline
+    ``centre (P, 2)`` at each point: the turn there over the mean of the two segments."""
+    d = np.roll(centre, -1, axis=0) - centre  # segment i: point i -> i + 1
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    turn = (heading - np.roll(heading, 1) + math.pi) % (2 * math.pi) - math.pi
+    length = np.hypot(d[:, 0], d[:, 1])
+    mean = (length + np.roll(length, 1)) / 2
+    return np.divide(turn, mean, out=np.zeros_like(turn), where=mean > 0)
+
+
+def kerb_blocks(wall: np.ndarray, outward: np.ndarray, curved: np.ndarray,
+                width: float = KERB_WIDTH, block: float = KERB_BLOCK
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Kerb blocks along the closed ``wall (P, 2)`` where segment i (point i -> i + 1) is
+    ``curved[i]``, reaching ``width`` px along ``outward (P, 2)`` (unit, per point).
+
+    The wall is cut into an even number of blocks of about ``block`` px of arc length, so the
+    colours alternate all round. Returns the triangles ``(T, 3, 2)`` and ``(T,)`` bool, True
+    for red blocks.
+    """
+    nxt = np.roll(wall, -1, axis=0)
+    seg = np.hypot(*(nxt - wall).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = cum[-1]
+    n_blocks = max(2, 2 * round(total / (2 * block)))
+    s = total * np.arange(n_blocks + 1) / n_blocks
+    i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(wall) - 1)
+    f = np.divide(s - cum[i], seg[i], out=np.zeros_like(s), where=seg[i] > 0)[:, None]
+    j = (i + 1) % len(wall)
+    inner = wall[i] + f * (wall[j] - wall[i])
+    outer_line = wall + outward * width
+    outer = outer_line[i] + f * (outer_line[j] - outer_line[i])
+    keep = curved[i[:-1]]
+    red = (np.arange(n_blocks) % 2 == 0)[keep]
+    tris = quads(inner[:-1][keep], outer[:-1][keep], inner[1:][keep], outer[1:][keep])
+    return tris, np.repeat(red, 2)
+
+
+class Mesh:
+    """Triangles with one colour each, gathered back to front, then made a vertex list."""
+
+    def __init__(self) -> None:
+        self._tris: list[np.ndarray] = []
+        self._colours: list[np.ndarray] = []
+
+    def add(self, tris: np.ndarray, colour: Colour | np.ndarray) -> None:
+        """Add ``tris (T, 3, 2)`` in one ``colour`` or per-triangle colours ``(T, 4)``."""
+        tris = np.asarray(tris, dtype=np.float32).reshape(-1, 3, 2)
+        if isinstance(colour, np.ndarray) and colour.ndim == 2:
+            cols = colour.astype(np.uint8)
+        else:
+            cols = np.tile(np.array(_rgba(colour), dtype=np.uint8), (len(tris), 1))
+        self._tris.append(tris)
+        self._colours.append(cols)
+
+    @property
+    def n_vertices(self) -> int:
+        return 3 * sum(len(t) for t in self._tris)
+
+    def positions(self) -> np.ndarray:
+        """``(V * 2,)`` float32 flat vertex positions."""
+        return np.concatenate(self._tris).reshape(-1) if self._tris else np.zeros(0, np.float32)
+
+    def vertex_list(self, batch: pyglet.graphics.Batch, group: MeshGroup,
+                    ) -> pyglet.graphics.vertexdomain.VertexList:
+        """One ``GL_TRIANGLES`` vertex list in ``batch`` holding every triangle added."""
+        colours = np.repeat(np.concatenate(self._colours), 3, axis=0).reshape(-1)
+        return group.program.vertex_list(
+            self.n_vertices, gl.GL_TRIANGLES, batch=batch, group=group,
+            position=("f", self.positions()), colors=("Bn", colours),
+        )
+
+
+def _grass(track: Track) -> Mesh:
+    """The lawn, well beyond the track's bounds: bands of two greens side by side (each
+    pixel filled once, which keeps a software renderer fast)."""
+    x0, y0, x1, y1 = track.bounds
+    pad = GRASS_MARGIN + max(x1 - x0, y1 - y0)
+    y0, y1 = y0 - pad, y1 + pad
+    first = math.floor((x0 - pad) / GRASS_BAND)
+    index = np.arange(first, math.ceil((x1 + pad) / GRASS_BAND))
+    left = (index * GRASS_BAND)[:, None]
+    right = left + GRASS_BAND
+    bottom, top = np.full_like(left, y0), np.full_like(left, y1)
+    tris = quads(np.hstack([left, bottom]), np.hstack([left, top]),
+                 np.hstack([right, bottom]), np.hstack([right, top]))
+    stripe = np.repeat(index % 2 == 1, 2)[:, None]
+    mesh = Mesh()
+    mesh.add(tris, np.where(stripe, _rgba(GRASS_STRIPE), _rgba(GRASS)))
+    return mesh
+
+
+def track_mesh(track: Track) -> Mesh:
+    """Every static triangle of ``track``, back to front: grass, kerbs, asphalt, edge
+    lines, start line."""
+    left = np.asarray(track.left, dtype=float)
+    right = np.asarray(track.right, dtype=float)
+    across = _unit(right - left)  # from the left wall towards the right one
+    mesh = _grass(track)
+
+    # Kerbs, outside both walls, along the bends (segments touching a tight point).
+    tight = np.abs(centre_curvature(track.centerline)) > KERB_MIN_CURVATURE
+    curved = tight | np.roll(tight, -1)
+    for wall, outward in ((left, -across), (right, across)):
+        tris, red = kerb_blocks(wall, outward, curved)
+        colours = np.where(red[:, None], _rgba(KERB_RED), _rgba(KERB_WHITE))
+        mesh.add(tris, colours)
+
+    mesh.add(closed_strip(left, right), ASPHALT)
+    mesh.add(closed_strip(left, left + EDGE_WIDTH * across), EDGE)
+    mesh.add(closed_strip(right, right - EDGE_WIDTH * across), EDGE)
+    mesh.add(*_start_line(track))
+    return mesh
+
+
+def _start_line(track: Track) -> tuple[np.ndarray, np.ndarray]:
+    """The chequered band across gate 0: two rows of squares, centred on the gate."""
+    g_left, g_right = np.asarray(track.gates[0], dtype=float)
+    width = float(np.hypot(*(g_right - g_left)))
+    across = (g_right - g_left) / width
+    forward = np.array([-across[1], across[0]])
+    cols = max(2, round(width / START_SQUARE))
+    side = width / cols
+    c, r = np.meshgrid(np.arange(cols), np.arange(2))
+    c, r = c.reshape(-1, 1), r.reshape(-1, 1)
+    corner = g_left + c * side * across + (r - 1) * side * forward
+    a0, a1 = corner, corner + side * across
+    b0, b1 = corner + side * forward, corner + side * (across + forward)
+    dark = ((c + r) % 2 == 1).reshape(-1)
+    colours = np.where(np.repeat(dark, 2)[:, None], _rgba(START_DARK), _rgba(START))
+    return quads(a0, b0, a1, b1), colours
+
+
+# --------------------------------------------------------------------------------- views
+
+
+class TrackView:
+    """Static geometry of one track, built once per track (never per frame) into its own
+    Batch: grass well beyond ``track.bounds``, asphalt, white edge lines, red and white
+    kerbs on the bends, the chequered start line across gate 0. One draw call."""
+
+    def __init__(self, track: Track) -> None:
+        self.batch = pyglet.graphics.Batch()
+        self._group = MeshGroup(flat_shader(), blend=False)
+        self._list = track_mesh(track).vertex_list(self.batch, self._group)
+
+    def draw(self) -> None:
+        """Draw the track."""
+        self.batch.draw()
+
+    def delete(self) -> None:
+        """Free the vertex list (the view draws nothing afterwards)."""
+        if self._list is not None:
+            self._list.delete()
+            self._list = None
+
+
+class DynamicMesh:
+    """A vertex list of fixed triangles with fixed colours whose positions are rewritten
+    whole, in one write, each frame."""
+
+    def __init__(self, mesh: Mesh, batch: pyglet.graphics.Batch, group: MeshGroup) -> None:
+        self.vertex_list = mesh.vertex_list(batch, group)
+        self.n_vertices = mesh.n_vertices
+
+    def set(self, positions: np.ndarray) -> None:
+        """Set every vertex position from ``positions (V, 2)`` or ``(T, 3, 2)`` px."""
+        self.vertex_list.position[:] = np.asarray(positions, dtype=np.float32).reshape(-1)
+
+    def delete(self) -> None:
+        self.vertex_list.delete()
+
+
+class CarsView:
+    """N car sprites, updated from the world's arrays each frame (no per-frame allocation
+    of shapes): car i tinted ``CAR_COLOURS[i % len(CAR_COLOURS)]``, crashed cars faded to
+    ``CRASHED_OPACITY``, the selected car ringed, optional labels above the cars."""
+
+    RING_RADIUS = 44.0
+    LABEL_OFFSET = 40.0
+    """Height of a label's baseline above its car's centre, px."""
+
+    def __init__(self, n_cars: int) -> None:
+        self.n_cars = n_cars
+        self.batch = pyglet.graphics.Batch()
+        ring_group = MeshGroup(flat_shader(), order=0)
+        car_group = pyglet.graphics.Group(order=1)
+        self._label_group = pyglet.graphics.Group(order=2)
+        image = pyglet.image.load(str(ASSETS / "car.png"))
+        image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
+        self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
+                        for _ in range(n_cars)]
+        self._tints = [_rgba(CAR_COLOURS[i % len(CAR_COLOURS)]) for i in range(n_cars)]
+        for sprite, tint in zip(self.sprites, self._tints, strict=True):
+            sprite.color = tint
+        halo = Mesh()
+        halo.add(discs(np.zeros((1, 2)), self.RING_RADIUS, 32), (*HIGHLIGHT[:3], 60))
+        halo.add(ring(self.RING_RADIUS, 5.0, 32), HIGHLIGHT)
+        self._ring_shape = halo.positions().reshape(-1, 2)
+        self._ring = DynamicMesh(halo, self.batch, ring_group)
+        self._ring.set(self._ring_shape + 1e9)  # out of sight until a car is selected
+        self.labels: list[pyglet.text.Label] = []
+        self._state = np.full((4, n_cars), np.nan)  # x, y, angle, alive as last drawn
+        self._labels_shown = False
+
+    def update(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray, alive: np.ndarray,
+               selected: int | None = None, labels: list[str] | None = None) -> None:
+        """Move the sprites to the cars: ``x, y`` px, ``angle`` degrees CCW, ``alive`` bool,
+        each ``(N,)``; ring car ``selected``; label car i with ``labels[i]`` (hidden when
+        ``labels`` is None). Only sprites whose state changed are touched."""
+        new = np.stack([np.asarray(x, float), np.asarray(y, float),
+                        np.asarray(angle, float), np.asarray(alive, float)])
+        if new.shape != (4, self.n_cars):
+            raise ValueError(f"expected arrays of {self.n_cars} cars, got shape {new.shape[1:]}")
+        changed = np.flatnonzero((new != self._state).any(axis=0))
+        for i in changed.tolist():
+            sprite = self.sprites[i]
+            xi, yi, ai, li = new[:, i].tolist()
+            sprite.position = (xi, yi, 0.0)
+            sprite.rotation = -ai  # pyglet rotates sprites clockwise
+            if li != self._state[3, i]:
+                r, g, b, _ = self._tints[i]
+                sprite.color = (r, g, b, 255 if li else CRASHED_OPACITY)
+        self._state = new
+        if selected is not None and 0 <= selected < self.n_cars:
+            self._ring.set(self._ring_shape + new[:2, selected])
+        else:
+            self._ring.set(self._ring_shape + 1e9)
+        self._update_labels(new, labels)
+
+    def _update_labels(self, state: np.ndarray, labels: list[str] | None) -> None:
+        if labels is None:
+            if self._labels_shown:
+                for label in self.labels:
+                    label.visible = False
+                self._labels_shown = False
+            return
+        if not self.labels:
+            self.labels = [
+                pyglet.text.Label("", font_size=14, weight="bold", anchor_x="center",
+                                  anchor_y="baseline", color=(255, 255, 255, 255),
+                                  batch=self.batch, group=self._label_group)
+                for _ in range(self.n_cars)
+            ]
+        for i, label in enumerate(self.labels):
+            text = labels[i] if i < len(labels) else ""
+            if label.text != text:
+                label.text = text
+            label.position = (float(state[0, i]), float(state[1, i]) + self.LABEL_OFFSET, 0.0)
+            if not self._labels_shown:
+                label.visible = True
+        self._labels_shown = True
+
+    def draw(self) -> None:
+        """Draw the ring, the cars and the labels."""
+        self.batch.draw()
+
+    def delete(self) -> None:
+        """Free the sprites, labels and ring."""
+        for item in [*self.sprites, *self.labels]:
+            item.delete()
+        self.sprites, self.labels = [], []
+        if self._ring is not None:
+            self._ring.delete()
+            self._ring = None
+
+
+class DebugView:
+    """The debug overlay: walls as thin lines, all checkpoints as small dots with the next
+    one of the selected car bigger (with the 120 px circle in which it counts), the selected
+    car's crash disc and its 5 rays from its centre to their hit points (ray end * reading)
+    with a dot at each hit. The rays of other cars are not drawn."""
+
+    WALL_THICKNESS = 3.0
+    RAY_THICKNESS = 3.0
+    DOT_RADIUS = 8.0
+    NEXT_RADIUS = 18.0
+    HIT_RADIUS = 8.0
+
+    def __init__(self, track: Track) -> None:
+        self.batch = pyglet.graphics.Batch()
+        program = flat_shader()
+        self.checkpoints = np.asarray(track.checkpoints, dtype=float)
+        walls = np.asarray(track.walls, dtype=float)
+        static = Mesh()
+        static.add(segments_as_lines(walls[:, 0], walls[:, 1], self.WALL_THICKNESS), DEBUG_WALL)
+        static.add(discs(self.checkpoints, self.DOT_RADIUS, 12), CHECKPOINT)
+        self._static = static.vertex_list(self.batch, MeshGroup(program, order=0))
+
+        # The moving part: fixed triangles (colours set here), positions rewritten per frame.
+        n_rays = len(RAY_ENDS)
+        self._pieces: dict[str, slice] = {}
+        moving = Mesh()
+        parts = (
+            ("reach", ring(CHECKPOINT_RADIUS, 3.0, 48), (*NEXT_CHECKPOINT[:3], 140)),
+            ("next", discs(np.zeros((1, 2)), self.NEXT_RADIUS, 20), NEXT_CHECKPOINT),
+            ("body", ring(CAR_RADIUS, 2.5, 32), (255, 255, 255, 200)),
+            ("rays", np.zeros((2 * n_rays, 3, 2)), RAY),
+            ("hits", discs(np.zeros((n_rays, 2)), self.HIT_RADIUS, 12), HIT),
+        )
+        start = 0
+        for name, tris, colour in parts:
+            moving.add(tris, colour)
+            self._pieces[name] = slice(start, start + len(tris))
+            start += len(tris)
+        self._shapes = np.concatenate([p[1] for p in parts]).astype(np.float64)
+        self._moving = DynamicMesh(moving, self.batch, MeshGroup(program, order=1))
+        self._frame = self._shapes.copy()
+        self._moving.set(self._frame + 1e9)
+
+    def update(self, world: World, car: int) -> None:
+        """Follow car ``car`` of ``world``: its rays (``world.observe()[car, :5]``) and its
+        next checkpoint (``(world.score[car] + 1) % K``)."""
+        x, y = float(world.x[car]), float(world.y[car])
+        a = math.radians(float(world.angle[car]))
+        readings = np.asarray(world.observe()[car, : len(RAY_ENDS)], dtype=float)
+        forward = np.array([math.cos(a), math.sin(a)])
+        left = np.array([-math.sin(a), math.cos(a)])
+        centre = np.array([x, y])
+        hits = centre + (RAY_ENDS[:, :1] * forward + RAY_ENDS[:, 1:] * left) * readings[:, None]
+        k = len(self.checkpoints)
+        target = self.checkpoints[(int(world.score[car]) + 1) % k]
+
+        p, frame, shapes = self._pieces, self._frame, self._shapes
+        frame[p["reach"]] = shapes[p["reach"]] + target
+        frame[p["next"]] = shapes[p["next"]] + target
+        frame[p["body"]] = shapes[p["body"]] + centre
+        starts = np.broadcast_to(centre, hits.shape)
+        frame[p["rays"]] = segments_as_lines(starts, hits, self.RAY_THICKNESS)
+        frame[p["hits"]] = discs(hits, self.HIT_RADIUS, 12)
+        self._moving.set(frame)
+
+    def draw(self) -> None:
+        """Draw the overlay."""
+        self.batch.draw()
+
+    def delete(self) -> None:
+        """Free the vertex lists (the view draws nothing afterwards)."""
+        if self._static is not None:
+            self._static.delete()
+            self._moving.delete()
+            self._static = self._moving = None

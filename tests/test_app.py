@@ -1,0 +1,233 @@
+"""The desktop app in pyglet's headless mode: real key events sent to the real window,
+and screenshots that show the track."""
+
+import numpy as np
+import pyglet
+import pytest
+
+pyglet.options["headless"] = True
+
+from pyglet.window import key  # noqa: E402
+
+from racer.agents.models import load_network  # noqa: E402
+from racer.ui.app import KEYMAP, MODES, App, AppOptions, help_text  # noqa: E402
+from racer.ui.render import ASPHALT, GRASS  # noqa: E402
+
+
+def make_app(tmp_path, **options) -> App:
+    return App(AppOptions(runs=tmp_path / "runs", width=480, height=320, **options),
+               visible=False)
+
+
+@pytest.fixture
+def app(tmp_path):
+    window = make_app(tmp_path, mode="ea")
+    yield window
+    window.close()
+
+
+def press(window: App, symbol: int) -> None:
+    """A real key press and release, through the window's event queue."""
+    window.dispatch_event("on_key_press", symbol, 0)
+    window.dispatch_event("on_key_release", symbol, 0)
+    window.dispatch_events()
+
+
+def hold(window: App, symbol: int) -> None:
+    window.dispatch_event("on_key_press", symbol, 0)
+    window.dispatch_events()
+
+
+def pixels(window: App) -> np.ndarray:
+    window.switch_to()
+    window.on_draw()
+    buffer = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data()
+    data = buffer.get_data("RGBA", buffer.width * 4)
+    return np.frombuffer(data, dtype=np.uint8).reshape(buffer.height, buffer.width, 4)[..., :3]
+
+
+def share_near(image: np.ndarray, colour, tolerance: int = 30) -> float:
+    return float((np.abs(image.astype(int) - np.array(colour[:3])).max(axis=2)
+                  <= tolerance).mean())
+
+
+@pytest.mark.parametrize("mode", ["ea", "human", "pursuit"])
+def test_the_app_starts_in_every_mode_and_shows_the_track(tmp_path, mode):
+    window = make_app(tmp_path, mode=mode)
+    window.run_frames(frames=20)
+    image = pixels(window)
+    assert window.page == "race" and window.ticks_run > 0
+    assert share_near(image, GRASS) > 0.05 and share_near(image, ASPHALT) > 0.05
+    window.close()
+
+
+def test_watch_mode_drives_the_newest_saved_model(tmp_path):
+    from racer.cli import main
+
+    assert main(["train", "--generations", "1", "--out", str(tmp_path / "runs" / "a"),
+                 "--quiet"]) == 0
+    window = make_app(tmp_path, mode="watch")
+    window.run_frames(frames=10)
+    assert window.page == "race" and window.session.brain.name == "network"
+    window.close()
+
+
+def test_watch_mode_without_a_model_stays_at_the_picker_and_says_why(tmp_path):
+    window = make_app(tmp_path, mode="watch")
+    assert window.page == "menu" and "no saved model" in window.menu.message
+    window.close()
+
+
+def test_the_picker_starts_a_mode_by_number_and_esc_comes_back(tmp_path):
+    window = make_app(tmp_path)
+    assert window.page == "menu"
+    assert share_near(pixels(window), (0, 0, 0)) < 0.9  # the picker is drawn
+    press(window, key._3)
+    assert window.page == "race" and window.mode.key == MODES[2].key
+    press(window, key.ESCAPE)
+    assert window.page == "menu"
+    press(window, key.DOWN)
+    press(window, key.ENTER)
+    assert window.mode.key == MODES[1].key
+    window.close()
+
+
+def test_d_draws_the_rays_of_the_selected_car(app):
+    app.run_frames(frames=8)
+    press(app, key.P)  # the same tick for both pictures
+    before = pixels(app)
+    press(app, key.D)
+    after = pixels(app)
+    changed = np.abs(after.astype(int) - before.astype(int)).max(axis=2) > 40
+    assert changed.mean() > 0.002
+    # the change lies around the selected car, at the centre of the view
+    h, w = changed.shape
+    assert changed[h // 4: 3 * h // 4, w // 4: 3 * w // 4].sum() > changed.sum() * 0.3
+
+
+def test_p_stops_the_tick_counter(app):
+    app.run_frames(frames=5)
+    press(app, key.P)
+    ticks = app.ticks_run
+    app.run_frames(frames=10)
+    assert app.ticks_run == ticks
+    press(app, key.P)
+    app.run_frames(frames=10)
+    assert app.ticks_run > ticks
+
+
+def test_brackets_change_the_ticks_per_frame(app):
+    def ticks_in(frames: int) -> int:
+        start = app.ticks_run
+        app.run_frames(frames=frames)
+        return app.ticks_run - start
+
+    at_1x = ticks_in(30)  # 30 frames at 60 fps: half a second, 20 ticks
+    press(app, key.BRACKETRIGHT)
+    press(app, key.BRACKETRIGHT)
+    at_4x = ticks_in(30)
+    press(app, key.BRACKETLEFT)
+    press(app, key.BRACKETLEFT)
+    press(app, key.BRACKETLEFT)
+    at_half = ticks_in(30)
+    assert (at_half, at_1x, at_4x) == (10, 20, 80)
+
+
+def test_t_changes_the_track(app):
+    app.run_frames(frames=3)
+    before = app.session.world.track
+    picture = pixels(app)
+    press(app, key.T)
+    assert app.session.world.track is not before
+    assert app.session.world.tick <= 1  # the round started over
+    assert not np.array_equal(pixels(app), picture)
+
+
+def finish_a_generation(window: App) -> None:
+    press(window, key.N)  # the training view: no drawing of the track
+    for _ in range(8):
+        press(window, key.BRACKETRIGHT)  # max
+    while not len(window.session.history):
+        window.run_frames(frames=5)
+
+
+def test_s_saves_a_model_that_loads(app):
+    press(app, key.S)
+    assert "nothing to save yet" in app.message
+    finish_a_generation(app)
+    press(app, key.S)
+    model = app.run_dir / "model.npz"
+    networks, _ = load_network(model)
+    assert len(networks) == 1 and (app.run_dir / "config.toml").exists()
+    assert (app.run_dir / "history.csv").read_text().count("\n") == 1 + len(app.session.history)
+    assert str(model) in app.message
+
+
+def test_h_writes_the_history_plot_and_shows_it(app):
+    finish_a_generation(app)
+    press(app, key.H)
+    path = app.run_dir / "history.png"
+    assert path.read_bytes()[:4] == b"\x89PNG" and app.overlay.visible == "history"
+    press(app, key.H)
+    assert app.overlay.visible == ""
+
+
+def test_f1_shows_every_key_of_the_key_map(app):
+    press(app, key.F1)
+    assert app.overlay.visible == "help"
+    for binding in KEYMAP:
+        assert binding.name in help_text() and binding.help in help_text()
+    press(app, key.ESCAPE)
+    assert app.overlay.visible == "" and app.page == "race"
+
+
+def test_arrows_drive_the_car_in_drive_yourself(tmp_path):
+    window = make_app(tmp_path, mode="human")
+    hold(window, key.UP)
+    window.run_frames(frames=30)
+    assert window.session.world.speed[0] > 5
+    hold(window, key.LEFT)
+    angle = window.session.world.angle[0]
+    window.run_frames(frames=6)
+    assert (window.session.world.angle[0] - angle) % 360 == pytest.approx(4 * 4)
+    window.close()
+
+
+def test_left_and_right_select_cars_and_up_follows_the_leader(app):
+    app.run_frames(frames=3)
+    n, first = app.session.world.n_cars, app.selected
+    press(app, key.RIGHT)
+    assert not app.follow_leader and app.selected == (first + 1) % n
+    press(app, key.LEFT)
+    press(app, key.LEFT)
+    assert app.selected == (first - 1) % n
+    press(app, key.UP)
+    app.run_frames(frames=1)
+    assert app.follow_leader
+
+
+def test_zoom_labels_and_free_camera(app):
+    zoom = app.camera.zoom
+    press(app, key.PLUS)
+    assert app.camera.zoom > zoom
+    press(app, key.MINUS)
+    press(app, key.MINUS)
+    assert app.camera.zoom < zoom
+    press(app, key.L)
+    assert app.labels
+    press(app, key.C)
+    assert app.camera.free
+    app.dispatch_event("on_mouse_drag", 10, 10, 50, 0, 1, 0)
+    app.dispatch_events()
+    x = app.camera.x
+    app.run_frames(frames=5)
+    assert app.camera.x == x  # a free camera stays put
+
+
+def test_the_readme_lists_the_key_map():
+    from pathlib import Path
+
+    from racer.ui.app import keys_markdown
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    assert keys_markdown() in readme

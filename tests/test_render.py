@@ -1,0 +1,357 @@
+"""The drawing module, in a hidden headless pyglet window (EGL over Mesa): frames are read
+back from the colour buffer and checked pixel by pixel."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import pyglet
+import pytest
+
+pyglet.options["headless"] = True
+
+import pyglet.window  # noqa: E402  (after choosing headless)
+from pyglet.math import Mat4, Vec3  # noqa: E402
+
+from racer.car.params import RAY_ENDS  # noqa: E402
+from racer.track import generate_track  # noqa: E402
+from racer.ui import render  # noqa: E402
+from racer.world import World  # noqa: E402
+
+W, H = 640, 400
+SNAPSHOT_ENV = "RACER_RENDER_CHECK"
+"""Set to a path to keep a screenshot of the full test frame there (e.g. /tmp/render_check.png)."""
+
+
+@pytest.fixture(scope="module")
+def window() -> Iterator[pyglet.window.Window]:
+    try:
+        # 8 bits a channel: headless EGL's default config is RGB 565, which shifts colours.
+        config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8)
+        win = pyglet.window.Window(W, H, visible=False, config=config)
+    except Exception as e:  # no EGL / GL here
+        pytest.skip(f"no headless OpenGL: {e}")
+    yield win
+    win.close()
+
+
+@pytest.fixture(scope="module")
+def track():
+    return generate_track(3)
+
+
+ToPixel = Callable[[float, float], tuple[int, int]]
+
+
+def fit_view(window: pyglet.window.Window, track, margin: float = 100.0) -> ToPixel:
+    """Set ``window.view`` so the whole track fits; return world (x, y) -> pixel (col, row)
+    of the frames :func:`grab` returns (row 0 at the bottom)."""
+    x0, y0, x1, y1 = track.bounds
+    s = min(W / (x1 - x0 + 2 * margin), H / (y1 - y0 + 2 * margin))
+    return set_view(window, s, (x0 + x1) / 2, (y0 + y1) / 2)
+
+
+def set_view(window: pyglet.window.Window, s: float, cx: float, cy: float) -> ToPixel:
+    """Scale ``s`` about world point ``(cx, cy)``, which lands mid-window."""
+    window.view = (Mat4.from_translation(Vec3(W / 2, H / 2, 0)) @ Mat4.from_scale(Vec3(s, s, 1))
+                   @ Mat4.from_translation(Vec3(-cx, -cy, 0)))
+
+    def to_pixel(x: float, y: float) -> tuple[int, int]:
+        return int(W / 2 + s * (x - cx)), int(H / 2 + s * (y - cy))
+
+    return to_pixel
+
+
+def frame(window: pyglet.window.Window, *views) -> np.ndarray:
+    """Clear, draw ``views`` in order and read back ``(H, W, 3)`` uint8, row 0 at the bottom."""
+    window.switch_to()
+    window.clear()
+    for view in views:
+        view.draw()
+    data = pyglet.image.get_buffer_manager().get_color_buffer().get_image_data()
+    rgba = np.frombuffer(data.get_data("RGBA", W * 4), dtype=np.uint8).reshape(H, W, 4)
+    return rgba[..., :3].copy()
+
+
+def share_near(img: np.ndarray, colours, tol: int = 12) -> float:
+    """Share of the pixels within ``tol`` (per channel) of any of ``colours``."""
+    hit = np.zeros(img.shape[:2], dtype=bool)
+    for c in colours:
+        hit |= (np.abs(img.astype(int) - np.array(c[:3])) <= tol).all(axis=-1)
+    return float(hit.mean())
+
+
+def spread_world(track, n_cars: int = 10, crashed: tuple[int, ...] = ()) -> World:
+    """A world whose cars stand at rest spread round the track, car i on checkpoint
+    ``4 i + 2`` facing the next one, with fresh sensor readings; ``crashed`` cars dead."""
+    world = World(track, n_cars)
+    cp = track.checkpoints
+    k = len(cp)
+    idx = (4 * np.arange(n_cars) + 2) % k
+    ahead = cp[(idx + 1) % k] - cp[idx]
+    world.x[:], world.y[:] = cp[idx, 0], cp[idx, 1]
+    world.angle[:] = np.degrees(np.arctan2(ahead[:, 1], ahead[:, 0]))
+    world.score[:] = idx  # the next checkpoint is the one ahead, 185 px away
+    world.step(np.zeros((n_cars, 2)))  # standing still: only the sensors update
+    world.alive[list(crashed)] = False
+    return world
+
+
+def update_cars(cars: render.CarsView, world: World, **kw) -> None:
+    cars.update(world.x, world.y, world.angle, world.alive, **kw)
+
+
+# ---------------------------------------------------------------------------- the track
+
+
+def test_frame_is_not_blank(window, track):
+    fit_view(window, track)
+    view = render.TrackView(track)
+    img = frame(window, view)
+    view.delete()
+    colours, counts = np.unique(img.reshape(-1, 3), axis=0, return_counts=True)
+    assert len(colours) >= 6  # grass, stripe, asphalt, edge, kerb, start...
+    assert counts.max() < 0.8 * img.shape[0] * img.shape[1]
+
+
+def test_grass_and_asphalt_fill_the_frame_in_sensible_shares(window, track):
+    fit_view(window, track)
+    view = render.TrackView(track)
+    img = frame(window, view)
+    view.delete()
+    grass = share_near(img, [render.GRASS, render.GRASS_STRIPE])
+    asphalt = share_near(img, [render.ASPHALT])
+    assert 0.4 < grass < 0.9
+    assert 0.1 < asphalt < 0.5
+    assert share_near(img, [render.KERB_RED], tol=20) > 0.002  # kerbs on the bends
+
+
+def test_start_line_is_chequered_across_gate_0(window, track):
+    left, right = track.gates[0]
+    mid = (left + right) / 2
+    to_pixel = set_view(window, 2.0, *mid)
+    view = render.TrackView(track)
+    img = frame(window, view)
+    view.delete()
+    samples = [img[to_pixel(*(left + t * (right - left)))[::-1]] for t in np.linspace(0.1, 0.9, 9)]
+    dark = [int(p.max()) < 60 for p in samples]
+    light = [int(p.min()) > 220 for p in samples]
+    assert any(dark) and any(light)
+    assert all(d or li for d, li in zip(dark, light, strict=True))
+
+
+def test_track_view_rebuilt_for_another_track_changes_the_picture(window, track):
+    fit_view(window, track)
+    first = render.TrackView(track)
+    a = frame(window, first)
+    first.delete()
+    second = render.TrackView(generate_track(11))
+    b = frame(window, second)
+    second.delete()
+    changed = (np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 30).mean()
+    assert changed > 0.05
+
+
+def test_deleted_track_view_draws_nothing(window, track):
+    fit_view(window, track)
+    view = render.TrackView(track)
+    view.delete()
+    img = frame(window, view)
+    assert img.max() == img.min()  # only the clear colour
+
+
+# ----------------------------------------------------------------------------- the cars
+
+
+def _car_contrast(window, track, alive: bool, angle: float = 0.0) -> np.ndarray:
+    """Per-pixel change a car at checkpoint 2 makes on the track, viewed at zoom 2."""
+    x, y = track.checkpoints[2]
+    set_view(window, 2.0, x, y)
+    road = render.TrackView(track)
+    cars = render.CarsView(1)
+    background = frame(window, road)
+    cars.update(np.array([x]), np.array([y]), np.array([angle]), np.array([alive]))
+    img = frame(window, road, cars)
+    road.delete()
+    cars.delete()
+    return np.abs(img.astype(int) - background.astype(int)).sum(axis=-1)
+
+
+def test_crashed_car_is_drawn_fainter_than_a_live_one(window, track):
+    live = _car_contrast(window, track, alive=True).sum()
+    crashed = _car_contrast(window, track, alive=False).sum()
+    assert 0 < crashed < 0.5 * live
+
+
+@pytest.mark.parametrize("angle", [30.0, -30.0, 120.0])
+def test_car_sprite_points_along_its_angle(window, track, angle):
+    """The sprite's long axis lies along the car's angle, counter-clockwise from +x."""
+    diff = _car_contrast(window, track, alive=True, angle=angle)
+    rows, cols = np.nonzero(diff > 60)
+    pts = np.stack([cols, rows], axis=1).astype(float)  # (x, y) pixels, y up
+    cov = np.cov((pts - pts.mean(axis=0)).T)
+    values, vectors = np.linalg.eigh(cov)
+    ax, ay = vectors[:, np.argmax(values)]
+    axis = math.degrees(math.atan2(ay, ax)) % 180.0
+    assert abs((axis - angle % 180.0 + 90.0) % 180.0 - 90.0) < 8.0
+    assert values.max() > 2.0 * values.min()  # a long car, not a blob
+
+
+def test_cars_take_distinct_tints(window, track):
+    world = spread_world(track, 10)
+    fit_view(window, track)
+    cars = render.CarsView(10)
+    update_cars(cars, world)
+    assert len({s.color for s in cars.sprites}) == 10
+    assert all(s.rotation == pytest.approx(-a) for s, a in zip(cars.sprites, world.angle,
+                                                                 strict=True))
+    cars.delete()
+
+
+def test_selected_car_gets_a_highlight_ring(window, track):
+    world = spread_world(track, 3)
+    x, y = world.x[1], world.y[1]
+    set_view(window, 1.0, x, y)
+    cars = render.CarsView(3)
+    update_cars(cars, world)
+    plain = frame(window, cars)
+    update_cars(cars, world, selected=1)
+    ringed = frame(window, cars)
+    cars.delete()
+    assert share_near(plain, [render.HIGHLIGHT], tol=10) == 0.0
+    assert share_near(ringed, [render.HIGHLIGHT], tol=10) > 0.001
+
+
+def test_labels_appear_only_when_given(window, track):
+    world = spread_world(track, 2)
+    to_pixel = set_view(window, 2.0, world.x[0], world.y[0])
+    cars = render.CarsView(2)
+    update_cars(cars, world)
+    plain = frame(window, cars)
+    update_cars(cars, world, labels=["12", "7"])
+    labelled = frame(window, cars)
+    update_cars(cars, world, labels=None)
+    hidden = frame(window, cars)
+    cars.delete()
+    col, row = to_pixel(world.x[0], world.y[0] + render.CarsView.LABEL_OFFSET)
+    box = (slice(row, row + 40), slice(col - 30, col + 30))
+    assert np.abs(labelled[box].astype(int) - plain[box]).max() > 100
+    assert np.array_equal(hidden, plain)
+
+
+# ------------------------------------------------------------------------ the debug view
+
+
+def _ray_hits(world: World, car: int) -> tuple[np.ndarray, np.ndarray]:
+    """The car's centre (2,) and where its 5 rays hit (5, 2), world px."""
+    a = math.radians(world.angle[car])
+    fwd, left = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+    readings = world.observe()[car, :5, None]
+    centre = np.array([world.x[car], world.y[car]])
+    return centre, centre + readings * (RAY_ENDS[:, :1] * fwd + RAY_ENDS[:, 1:] * left)
+
+
+def _with_and_without_debug(window, track, world, car: int, centre_on: int):
+    to_pixel = set_view(window, 1.0, world.x[centre_on], world.y[centre_on])
+    road, cars, debug = render.TrackView(track), render.CarsView(10), render.DebugView(track)
+    update_cars(cars, world, selected=car)
+    debug.update(world, car)
+    without = frame(window, road, cars)
+    with_debug = frame(window, road, cars, debug)
+    for view in (road, cars, debug):
+        view.delete()
+    return to_pixel, without, with_debug
+
+
+def test_debug_view_draws_the_selected_cars_rays(window, track):
+    world = spread_world(track, 10)
+    car = 4
+    to_pixel, without, with_debug = _with_and_without_debug(window, track, world, car, car)
+    centre, hits = _ray_hits(world, car)
+    for hit in hits:
+        for t in (0.6, 0.8):  # along the ray, clear of the car sprite
+            col, row = to_pixel(*(centre + t * (hit - centre)))
+            patch = (slice(row - 2, row + 3), slice(col - 2, col + 3))
+            assert np.abs(with_debug[patch].astype(int) - without[patch]).max() > 60
+        col, row = to_pixel(*hit)
+        assert share_near(with_debug[row - 3:row + 4, col - 3:col + 4], [render.HIT], 20) > 0.3
+
+
+def test_debug_view_leaves_out_the_rays_of_other_cars(window, track):
+    world = spread_world(track, 10)
+    other = 6
+    to_pixel, without, with_debug = _with_and_without_debug(window, track, world, 4, other)
+    centre, hits = _ray_hits(world, other)
+    for hit in hits[[0, 4]]:  # the side rays: over plain asphalt, off the centre line
+        for t in (0.5, 0.7):
+            col, row = to_pixel(*(centre + t * (hit - centre)))
+            patch = (slice(row - 2, row + 3), slice(col - 2, col + 3))
+            assert np.array_equal(with_debug[patch], without[patch])
+
+
+def test_debug_view_marks_the_next_checkpoint(window, track):
+    world = spread_world(track, 10)
+    car = 2
+    nxt = track.checkpoints[(world.score[car] + 1) % len(track.checkpoints)]
+    other = track.checkpoints[(world.score[car] + 5) % len(track.checkpoints)]
+    to_pixel = fit_view(window, track)
+    debug = render.DebugView(track)
+    debug.update(world, car)
+    img = frame(window, debug)
+    debug.delete()
+    for point, colour, present in ((nxt, render.NEXT_CHECKPOINT, True),
+                                   (other, render.NEXT_CHECKPOINT, False)):
+        col, row = to_pixel(*point)
+        found = share_near(img[row - 1:row + 2, col - 1:col + 2], [colour], 25) > 0.5
+        assert found is present
+
+
+def test_full_frame_snapshot(window, track, tmp_path):
+    """Track, 10 cars (one crashed) and the debug view: written as a PNG for a look."""
+    world = spread_world(track, 10, crashed=(3,))
+    fit_view(window, track)
+    road, cars, debug = render.TrackView(track), render.CarsView(10), render.DebugView(track)
+    update_cars(cars, world, selected=0, labels=[str(s) for s in world.score])
+    debug.update(world, 0)
+    img = frame(window, road, cars, debug)
+    paths = [tmp_path / "render_check.png"]
+    if os.environ.get(SNAPSHOT_ENV):
+        paths.append(Path(os.environ[SNAPSHOT_ENV]))
+    for path in paths:
+        pyglet.image.get_buffer_manager().get_color_buffer().save(str(path))
+    for view in (road, cars, debug):
+        view.delete()
+    assert paths[0].stat().st_size > 1000
+    assert share_near(img, [render.GRASS, render.GRASS_STRIPE]) > 0.3
+
+
+# ------------------------------------------------------------------------------- assets
+
+
+def test_car_sprite_is_light_on_transparent(window):
+    image = pyglet.image.load(str(render.ASSETS / "car.png"))
+    assert (image.width, image.height) == (64, 36)
+    rgba = np.frombuffer(image.get_image_data().get_data("RGBA", image.width * 4),
+                         dtype=np.uint8).reshape(image.height, image.width, 4)
+    assert rgba[0, 0, 3] == 0 and rgba[-1, -1, 3] == 0  # transparent corners
+    body = rgba[18, 4:60]
+    assert body[:, 3].min() == 255
+    assert np.median(body[:, :3]) > 200  # light enough to take a tint
+
+
+def test_make_assets_writes_both_pictures(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_assets",
+                                                  render.ASSETS / "make_assets.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.main(tmp_path)
+    import matplotlib.image
+
+    assert matplotlib.image.imread(tmp_path / "car.png").shape == (36, 64, 4)
+    assert matplotlib.image.imread(tmp_path / "icon.png").shape == (64, 64, 4)
