@@ -35,7 +35,7 @@ from racer.training import Session
 from racer.ui.camera import Camera
 from racer.ui.hud import Hud, Overlay
 from racer.ui.menu import Menu
-from racer.ui.render import CarsView, DebugView, TrackView
+from racer.ui.render import ASSETS, CarsView, DebugView, TrackView
 from racer.world import TICKS_PER_SECOND
 
 TICK = 1.0 / TICKS_PER_SECOND
@@ -124,6 +124,9 @@ class App(pyglet.window.Window):
                          visible=visible, vsync=False, config=gl_config())
         self.options = options
         pyglet.gl.glClearColor(0.11, 0.13, 0.15, 1.0)
+        icon = ASSETS / "icon.png"
+        if icon.is_file():
+            self.set_icon(pyglet.image.load(str(icon)))
         self.keys = key.KeyStateHandler()
         self.push_handlers(self.keys)
         self.menu = Menu([(m.title, m.description) for m in MODES])
