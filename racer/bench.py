@@ -61,3 +61,37 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         "mean_alive": round(car_steps / max(ticks, 1), 2),
         "backend": world.backend,
     }
+
+
+def bench_td3(seconds: float = 3.0, batch: int = 512, seed: int = 0) -> dict:
+    """TD3 gradient updates per second at the paper's batch of 512, on one core: twin
+    critics, prioritized replay of 100,000 stored transitions (and, for comparison,
+    uniform replay)."""
+    from dataclasses import replace
+
+    import torch
+
+    from racer.agents.td3 import TD3
+    from racer.config import TD3Config
+
+    pin_to_one_core()
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(seed)
+    n = 100_000
+    data = (rng.random((n, 6), dtype=np.float32), rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+            rng.standard_normal(n).astype(np.float32), rng.random((n, 6), dtype=np.float32),
+            (rng.random(n) < 0.01).astype(np.float32))
+    result = {}
+    for name, prioritized in (("updates_per_s", True), ("updates_per_s_uniform", False)):
+        learner = TD3(replace(TD3Config(), batch_size=batch, memory=n,
+                              prioritized=prioritized), seed)
+        learner.memory.add(*data)
+        for _ in range(30):
+            learner.update()
+        count, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds / 2:
+            learner.update()
+            count += 1
+        result[name] = round(count / (time.perf_counter() - start), 1)
+    result["batch"] = batch
+    return result

@@ -37,9 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
     play = sub.add_parser("play", help="open the window: pick a mode, watch cars learn",
                           description="Open the window. Without --agent or --load it starts "
                           "at the mode picker. F1 in the window lists the keys.")
-    play.add_argument("--agent", choices=["ea", "human", "pursuit"],
-                      help="start this mode at once: ea (evolution), human (drive yourself), "
-                      "pursuit (the scripted driver)")
+    play.add_argument("--agent", choices=["ea", "td3", "ddpg", "human", "pursuit"],
+                      help="start this mode at once: ea (evolution), td3, ddpg, human (drive "
+                      "yourself), pursuit (the scripted driver)")
     play.add_argument("--load", metavar="PATH",
                       help="watch this model: a run directory, model.npz or original save")
     play.add_argument("--seed", type=int, default=0, help="run and track seed (default 0)")
@@ -59,11 +59,14 @@ def build_parser() -> argparse.ArgumentParser:
     train = sub.add_parser("train", help="train a brain headless, recording a run directory",
                            description="Train headless. Ctrl+C stops after the current "
                            "generation with everything saved; --resume DIR continues it.")
-    train.add_argument("--agent", choices=["ea"], default="ea", help="the brain (default ea)")
+    train.add_argument("--agent", choices=["ea", "td3", "ddpg"],
+                       help="the brain (default: the config's, else ea)")
     train.add_argument("--config", metavar="TOML",
                        help="settings (default: configs/ea.toml's, built in)")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
-    train.add_argument("--cars", type=int, help="cars per generation (EA: the population, 40)")
+    train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default 1000)")
+    train.add_argument("--cars", type=int,
+                       help="cars (EA: the population, 40; TD3 / DDPG: cars sharing a memory, 1)")
     train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")
     train.add_argument("--out", metavar="DIR", help="run directory (default runs/AGENT-seedN-TIME)")
     train.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
@@ -92,8 +95,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="measure the simulation's speed on one core",
                            description="Benchmarks, on one core.")
-    bench.add_argument("what", choices=["sim"],
-                       help="sim: 40 cars of random networks, car-steps and ticks per second")
+    bench.add_argument("what", choices=["sim", "per", "td3"],
+                       help="sim: 40 cars of random networks, car-steps and ticks per second; "
+                       "per: one prioritized sample + priority update of 512, at 10k and 1M "
+                       "stored; td3: TD3 updates per second at batch 512")
     bench.add_argument("--cars", type=int, default=40, help="cars per world (default 40)")
     bench.add_argument("--seconds", type=float, default=3.0, help="wall time (default 3)")
     bench.add_argument("--seed", type=int, default=0, help="first track and network seed")
@@ -105,13 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from racer.agents.evolution import Evolution
     from racer.config import load_config
     from racer.runs import RunDir, default_run_dir
     from racer.track import Track
     from racer.training import COLUMNS, Session
 
-    for name in ("generations", "cars"):
+    for name in ("generations", "episodes", "cars"):
         if getattr(args, name) is not None:
             _positive(getattr(args, name), name)
     if args.seed is not None and not 0 <= args.seed < 2**31:
@@ -120,29 +124,59 @@ def _train(args: argparse.Namespace) -> int:
         if (args.config or args.seed is not None or args.cars or args.out or args.force
                 or args.track):
             raise RacerError("--resume takes the run's own settings: drop --config, --seed, "
-                             "--cars, --track, --out and --force (--generations sets the total)")
+                             "--cars, --track, --out and --force (--generations or "
+                             "--episodes sets the total)")
         run_dir, history, state = RunDir.resume(args.resume)
-        config = run_dir.config.with_overrides("run", generations=args.generations)
-        try:
-            brain = Evolution.from_state(config.evolution, config.run.seed, config.car, state)
-        except ValueError as error:
-            raise RacerError(f"{args.resume}: {error}") from None
+        config = run_dir.config.with_overrides("run", generations=args.generations,
+                                               episodes=args.episodes)
+        brain = _make_brain(config, state, run_dir.path)
         track = Track.from_file(config.run.track) if config.run.track else None
     else:
         config = load_config(args.config)
         config = config.with_overrides("run", agent=args.agent, seed=args.seed,
-                                       generations=args.generations, track=args.track)
-        config = config.with_overrides("evolution", population=args.cars)
+                                       generations=args.generations, episodes=args.episodes,
+                                       track=args.track)
+        section = "evolution" if config.run.agent == "ea" else "td3"
+        config = config.with_overrides(section, **{"population" if section == "evolution"
+                                                   else "cars": args.cars})
         config.check(args.config or "command line")
         track = Track.from_file(config.run.track) if config.run.track else None
+        brain = _make_brain(config, None, None)
         out = args.out or default_run_dir(config.run.agent, config.run.seed)
-        run_dir = RunDir.create(out, config, COLUMNS, force=args.force)
-        brain = Evolution(config.evolution, config.run.seed, config.car)
+        run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=args.force)
         run_dir.save_state(brain.state())  # resumable from the very start
         history = None
+    start = int(brain.state()["index"])
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
-                      start_index=brain.generation, history=history)
-    return _train_loop(session, run_dir, config.run.generations, args.quiet)
+                      start_index=start, history=history)
+    total = config.run.generations if config.run.agent == "ea" else config.run.episodes
+    return _train_loop(session, run_dir, total, args.quiet)
+
+
+def _make_brain(config, state, run_path):
+    """The brain a run config names; from its saved state when resuming."""
+    import torch
+
+    torch.set_num_threads(1)  # small networks: threads cost more than they bring
+    if config.run.agent == "ea":
+        from racer.agents.evolution import Evolution
+
+        if state is None:
+            return Evolution(config.evolution, config.run.seed, config.car)
+        try:
+            return Evolution.from_state(config.evolution, config.run.seed, config.car, state)
+        except ValueError as error:
+            raise RacerError(f"{run_path}: {error}") from None
+    from racer.agents.td3 import TD3Brain
+
+    td3 = config.td3.as_ddpg() if config.run.agent == "ddpg" else config.td3
+    brain = TD3Brain(td3, config.run.seed, config.car, name=config.run.agent)
+    if state is not None:
+        model = run_path / "model.pt"
+        if model.is_file():
+            brain.restore(model)
+        brain.episode = int(state["index"])
+    return brain
 
 
 def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
@@ -161,7 +195,8 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
     left = max(0, total - session.index)
-    bar = tqdm(total=total, initial=session.index, disable=quiet, unit="gen",
+    unit = "gen" if session.brain.name == "ea" else "ep"
+    bar = tqdm(total=total, initial=session.index, disable=quiet, unit=unit,
                dynamic_ncols=True, file=sys.stderr)
     best = max((r["max"] for r in session.history.rows), default=0)
 
@@ -184,7 +219,8 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
         if len(session.history):
             run_dir.plot(session.history)
     rows = session.history.rows
-    summary = (f"{run_dir.path}: {len(rows)} generations, best {best}, "
+    what = "generations" if session.brain.name == "ea" else "episodes"
+    summary = (f"{run_dir.path}: {len(rows)} {what}, best {best}, "
                f"last max {rows[-1]['max']} mean {rows[-1]['mean']:.1f}" if rows else
                f"{run_dir.path}: no generation finished")
     print(summary)
@@ -192,8 +228,8 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from racer.agents.driver import NetworkDriver, PursuitBrain
-    from racer.agents.models import load_network, model_path
+    from racer.agents.driver import PursuitBrain
+    from racer.agents.models import load_driver
     from racer.evaluate import evaluate, evaluation_tracks
     from racer.track import Track
 
@@ -207,11 +243,7 @@ def _eval(args: argparse.Namespace) -> int:
             raise RacerError("--seed and --tracks: seeds must lie in [0, 2**30), below the "
                              "training seeds")
         tracks = evaluation_tracks(args.tracks, args.seed)
-    if args.agent == "pursuit":
-        brain = PursuitBrain(1)
-    else:
-        networks, params = load_network(model_path(args.model))
-        brain = NetworkDriver(networks.subset(slice(0, 1)), params)
+    brain = PursuitBrain(1) if args.agent == "pursuit" else load_driver(args.model)
     result = evaluate(brain, tracks)
     if args.json:
         print(json.dumps(result))
@@ -244,13 +276,19 @@ def _positive(value: int, name: str) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from racer.bench import bench_sim
+    from racer.bench import bench_sim, bench_td3
+    from racer.bench_replay import bench_per
 
     _positive(args.cars, "cars")
     if not args.seconds > 0:
         raise RacerError(f"--seconds {args.seconds}: must be a positive number")
-    result = bench_sim(cars=args.cars, seconds=args.seconds, seed=args.seed,
-                       backend=args.backend)
+    if args.what == "per":
+        result = bench_per(seed=args.seed)
+    elif args.what == "td3":
+        result = bench_td3(seconds=args.seconds, seed=args.seed)
+    else:
+        result = bench_sim(cars=args.cars, seconds=args.seconds, seed=args.seed,
+                           backend=args.backend)
     _report(result, args.json)
     return 0
 

@@ -71,6 +71,101 @@ class EvolutionConfig:
 
 
 @dataclass(frozen=True)
+class TD3Config:
+    """TD3 (Fujimoto et al. 2018) and, with one critic, no smoothing and no delay, DDPG."""
+
+    cars: int = 1
+    """Cars per episode; they act through the one actor and share one memory."""
+    actor_hidden: tuple[int, ...] = (32, 32)
+    """Hidden layers of the actor 6-32-32-2 (tanh outputs: steer, 2 * throttle - 1)."""
+    critic_hidden: tuple[int, ...] = (32, 32)
+    """Hidden layers of each critic (6 + 2)-32-32-1."""
+    actor_lr: float = 1e-3
+    """Adam learning rate of the actor."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critics."""
+    gamma: float = 0.99
+    """Discount per tick."""
+    batch_size: int = 256
+    """Transitions per gradient update."""
+    memory: int = 1_000_000
+    """Replay capacity (transitions)."""
+    prioritized: bool = False
+    """Prioritized replay on a sum tree instead of uniform."""
+    per_alpha: float = 0.6
+    """Prioritized replay: priority = (|TD error| + per_epsilon) ** per_alpha."""
+    per_beta: float = 0.4
+    """Prioritized replay: importance-weight exponent at the start, annealed to 1."""
+    per_beta_steps: int = 200_000
+    """Gradient updates over which beta anneals to 1."""
+    per_epsilon: float = 1e-6
+    """Prioritized replay: added to every |TD error|."""
+    twin_critics: bool = True
+    """Two critics and the minimum of their targets (TD3); false: one (DDPG)."""
+    policy_delay: int = 2
+    """Actor and target updates once every this many critic updates (DDPG: 1)."""
+    target_noise: float = 0.2
+    """Target policy smoothing: sd of the noise on the target action (DDPG: 0)."""
+    target_noise_clip: float = 0.5
+    """Target policy smoothing: the noise is clipped to +-this."""
+    target_update: str = "soft"
+    """How targets follow: "soft" (polyak, tau) or "hard" (a copy at each delayed update)."""
+    tau: float = 0.005
+    """Soft target update: target <- tau * online + (1 - tau) * target."""
+    noise: str = "ou"
+    """Exploration noise on the actor's actions: "ou" (Ornstein-Uhlenbeck) or "gaussian"."""
+    ou_theta: float = 0.15
+    """Ornstein-Uhlenbeck mean reversion."""
+    ou_sigma: float = 0.2
+    """Ornstein-Uhlenbeck (or Gaussian) noise scale."""
+    ou_dt: float = 1e-2
+    """Ornstein-Uhlenbeck time step."""
+    warmup: int = 2000
+    """Transitions of uniformly random actions before the actor drives."""
+    learning_starts: int = 1000
+    """Transitions stored before the first gradient update."""
+    updates_per_tick: float = 1.0
+    """Gradient updates per tick of the world (all cars' transitions together)."""
+    reward: str = "progress"
+    """Reward that drives learning: paper, progress or checkpoints (agents/reward.py)."""
+    crash_penalty: float = 5.0
+    """Subtracted on a crash by the progress and checkpoints rewards."""
+    save_memory: bool = False
+    """Also save the replay memory with the model (memory.npz), for an exact resume."""
+
+    def check(self, source: str) -> None:
+        from racer.agents.reward import REWARDS
+
+        def whole(key: str, low: int) -> None:
+            _require(source, f"td3.{key}", getattr(self, key) >= low, f"a whole number >= {low}")
+
+        for key, low in (("cars", 1), ("batch_size", 1), ("policy_delay", 1),
+                         ("per_beta_steps", 1), ("warmup", 0), ("learning_starts", 1)):
+            whole(key, low)
+        _require(source, "td3.memory", self.memory >= self.batch_size,
+                 "a whole number >= batch_size")
+        for key in ("actor_lr", "critic_lr", "tau", "per_alpha", "per_epsilon", "ou_dt"):
+            _require(source, f"td3.{key}", getattr(self, key) > 0, "a number > 0")
+        for key in ("ou_theta", "ou_sigma", "target_noise", "target_noise_clip",
+                    "updates_per_tick", "crash_penalty"):
+            _require(source, f"td3.{key}", getattr(self, key) >= 0, "a number >= 0")
+        _require(source, "td3.gamma", 0 <= self.gamma < 1, "a number in [0, 1)")
+        _require(source, "td3.tau", self.tau <= 1, "a number in (0, 1]")
+        _require(source, "td3.per_beta", 0 <= self.per_beta <= 1, "a number in [0, 1]")
+        _require(source, "td3.target_update", self.target_update in ("soft", "hard"),
+                 "soft or hard")
+        _require(source, "td3.noise", self.noise in ("ou", "gaussian"), "ou or gaussian")
+        _require(source, "td3.reward", self.reward in REWARDS, ", ".join(REWARDS))
+        for key in ("actor_hidden", "critic_hidden"):
+            _require(source, f"td3.{key}", len(getattr(self, key)) >= 1
+                     and min(getattr(self, key)) >= 1, "a list of layer sizes, e.g. [32, 32]")
+
+    def as_ddpg(self) -> TD3Config:
+        """DDPG: the same machinery with one critic, no target smoothing and no delay."""
+        return replace(self, twin_critics=False, policy_delay=1, target_noise=0.0)
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """One training run: which brain, how long, from which seed."""
 
@@ -98,6 +193,7 @@ class Config:
     run: RunConfig = field(default_factory=RunConfig)
     car: CarParams = field(default_factory=CarParams)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
+    td3: TD3Config = field(default_factory=TD3Config)
 
     def check(self, source: str = "config") -> Config:
         r = self.run
@@ -107,6 +203,7 @@ class Config:
         _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")
         _require(source, "run.max_ticks", r.max_ticks >= 1, "a whole number >= 1")
         self.evolution.check(source)
+        self.td3.check(source)
         return self
 
     def with_overrides(self, section: str, **values: Any) -> Config:

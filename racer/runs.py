@@ -90,7 +90,8 @@ class RunDir:
 
     def plot(self, history: History) -> Path:
         figure = self.path / FIGURE
-        plot_history(history, figure, title=f"{self.config.run.agent} - {self.path.name}")
+        plot_history(history, figure, title=f"{self.config.run.agent} - {self.path.name}",
+                     x_label="generation" if self.config.run.agent == "ea" else "episode")
         return figure
 
     def close(self) -> None:
@@ -98,7 +99,8 @@ class RunDir:
 
 
 def brain_model_name(brain) -> str:
-    return "model.npz" if brain.name == "ea" else "model.pt"
+    """Networks of the EA are numpy arrays (model.npz); TD3 and DDPG are torch (model.pt)."""
+    return "model.npz" if brain.name in ("ea", "network") else "model.pt"
 
 
 def save_state(path: Path, state: dict[str, np.ndarray]) -> None:

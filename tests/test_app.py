@@ -51,7 +51,7 @@ def share_near(image: np.ndarray, colour, tolerance: int = 30) -> float:
                   <= tolerance).mean())
 
 
-@pytest.mark.parametrize("mode", ["ea", "human", "pursuit"])
+@pytest.mark.parametrize("mode", ["ea", "td3", "ddpg", "human", "pursuit"])
 def test_the_app_starts_in_every_mode_and_shows_the_track(tmp_path, mode):
     window = make_app(tmp_path, mode=mode)
     window.run_frames(frames=20)
@@ -231,3 +231,20 @@ def test_the_readme_lists_the_key_map():
 
     readme = (Path(__file__).parent.parent / "README.md").read_text()
     assert keys_markdown() in readme
+
+
+@pytest.mark.parametrize("mode", ["td3", "ddpg"])
+def test_td3_and_ddpg_learn_live_show_their_memory_and_save(tmp_path, mode):
+    window = make_app(tmp_path, mode=mode)
+    press(window, key.N)
+    for _ in range(8):
+        press(window, key.BRACKETRIGHT)  # max
+    while window.session.brain.learner.critic_updates == 0:
+        window.run_frames(frames=5)
+    assert any(line.startswith("replay ") for line in window.status_lines())
+    press(window, key.S)
+    from racer.agents.models import load_driver
+
+    driver = load_driver(window.run_dir)
+    assert driver.act(np.zeros((1, 6), dtype=np.float32)).shape == (1, 2)
+    window.close()

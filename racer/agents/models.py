@@ -152,3 +152,18 @@ def _reason(error: BaseException) -> str:
     return text if len(text) < 120 else text[:117] + "..."
 
 
+
+
+def load_driver(path: str | os.PathLike[str], n_cars: int = 1):
+    """A Brain that drives with a saved model (MODEL: a run directory or a model file):
+    our network or an original-game save, or a TD3 / DDPG actor (model.pt)."""
+    from racer.agents.driver import NetworkDriver
+
+    path = model_path(path)
+    if path.suffix == ".pt":
+        from racer.agents.td3 import ActorDriver, load_actor
+
+        actor, params = load_actor(path)
+        return ActorDriver(actor, params, n_cars)
+    networks, params = load_network(path)
+    return NetworkDriver(networks.subset(slice(0, 1)), params, n_cars)

@@ -22,10 +22,11 @@ from pyglet.math import Mat4
 from pyglet.window import key, mouse
 
 from racer.agents.base import Brain
-from racer.agents.driver import NetworkDriver, PursuitBrain
+from racer.agents.driver import PursuitBrain
 from racer.agents.evolution import Evolution, rank
 from racer.agents.human import HumanBrain
-from racer.agents.models import load_network, model_path
+from racer.agents.models import load_driver
+from racer.agents.td3 import TD3Brain
 from racer.config import Config
 from racer.errors import RacerError
 from racer.metrics import HistoryWriter, plot_history
@@ -56,8 +57,9 @@ MODES = (
     Mode("ea", "Evolution (EA)", "40 networks learn to drive, generation after generation"),
     Mode("human", "Drive yourself", "arrow keys: Up to accelerate, Left / Right to steer"),
     Mode("pursuit", "Pursuit", "the scripted reference driver"),
+    Mode("td3", "TD3", "one car learns by reinforcement, episode after episode"),
+    Mode("ddpg", "DDPG", "TD3's simpler parent: one critic, no smoothing, no delay"),
     Mode("watch", "Watch a saved model", "the newest model in runs/, or play --load PATH"),
-    # TD3 and DDPG join here: a Mode, and a line in App._brain_for.
 )
 
 
@@ -182,12 +184,17 @@ class App(pyglet.window.Window):
             return HumanBrain(self._read_driving_keys), config
         if mode.key == "pursuit":
             return PursuitBrain(1), config
+        if mode.key in ("td3", "ddpg"):
+            import torch
+
+            torch.set_num_threads(1)
+            td3 = config.td3.as_ddpg() if mode.key == "ddpg" else config.td3
+            return TD3Brain(td3, self.options.seed, config.car, name=mode.key), config
         path = self.options.load or newest_model(self.options.runs)
         if path is None:
             raise RacerError(f"no saved model in {self.options.runs}/: train one first "
-                             "(racer train), or start racer play --agent watch --load PATH")
-        networks, params = load_network(model_path(path))
-        return NetworkDriver(networks.subset(slice(0, 1)), params), config
+                             "(racer train), or start racer play --load PATH")
+        return load_driver(path), config
 
     def _read_driving_keys(self) -> tuple[float, float]:
         steer = float(self.keys[key.LEFT]) - float(self.keys[key.RIGHT])
@@ -288,7 +295,8 @@ class App(pyglet.window.Window):
         last = f"{_num(rows[-1]['max'])} / {rows[-1]['mean']:.1f}" if rows else "-"
         rounds = getattr(s.brain, "config", None)
         per_gen = getattr(rounds, "tracks_per_generation", 1)
-        unit = "generation" if self.mode.key == "ea" else "race"
+        unit = {"ea": "generation", "td3": "episode", "ddpg": "episode"}.get(self.mode.key,
+                                                                            "race")
         lines = [
             f"{self.mode.title}" + ("   PAUSED" if self.paused else ""),
             f"{unit} {s.index + 1}" + (f", track {s.round + 1} of {per_gen}"
@@ -300,6 +308,10 @@ class App(pyglet.window.Window):
             f"car {self.selected + 1}: {int(world.score[self.selected])} checkpoints",
             f"speed {speed if speed == 'max' else f'{speed:g}x'}   {self.fps:.0f} fps",
         ]
+        if isinstance(s.brain, TD3Brain):
+            memory = s.brain.learner.memory
+            lines.append(f"replay {len(memory):,} transitions, {s.brain.learner.critic_updates:,}"
+                         " updates")
         if self.debug:
             obs = world.observe()[self.selected]
             lines.append("in  " + " ".join(f"{v:.2f}" for v in obs))
@@ -429,7 +441,7 @@ class App(pyglet.window.Window):
 
     def do_save(self) -> None:
         brain = self.session.brain
-        if brain.name not in ("ea", "network"):
+        if brain.name not in ("ea", "network", "td3", "ddpg"):
             self.say(f"nothing to save: {self.mode.title} has no model")
             return
         if brain.name == "ea" and brain.best is None:
@@ -438,7 +450,9 @@ class App(pyglet.window.Window):
         run_dir = self._run_dir()
         from racer.config import write_config
 
-        write_config(self.run_config, run_dir / "config.toml")
+        write_config(self.run_config.with_overrides("run", agent=brain.name if brain.name in
+                                                    ("ea", "td3", "ddpg") else None),
+                     run_dir / "config.toml")
         model = run_dir / brain_model_name(brain)
         brain.save(model)
         HistoryWriter.rewrite(run_dir / "history.csv", self.session.history)
@@ -452,8 +466,10 @@ class App(pyglet.window.Window):
             self.say("no history yet: the first generation has not finished")
             return
         path = self._run_dir() / "history.png"
+        x_label = {"ea": "generation", "td3": "episode", "ddpg": "episode"}.get(self.mode.key,
+                                                                               "race")
         plot_history(self.session.history, path, title=f"{self.mode.title} - {path.parent.name}",
-                     x_label="generation" if self.mode.key == "ea" else "race")
+                     x_label=x_label)
         self.overlay.show_image("history", pyglet.image.load(str(path)))
         self.say(f"wrote {path}")
 
@@ -518,7 +534,7 @@ def leader(world) -> int:
 
 
 def newest_model(runs: Path) -> Path | None:
-    models = [p for p in runs.glob("*/model.npz") if p.is_file()]
+    models = [p for p in runs.glob("*/model.*") if p.suffix in (".npz", ".pt") and p.is_file()]
     return max(models, key=lambda p: p.stat().st_mtime).parent if models else None
 
 

@@ -1,0 +1,320 @@
+"""TD3 (Fujimoto, van Hoof and Meger 2018) and DDPG, for N cars sharing one memory.
+
+The update (``TD3.update``) follows the paper's Algorithm 1 line by line:
+- target policy smoothing: a' = clip(mu'(s') + clip(N(0, sigma), -c, c), -1, 1);
+- clipped double-Q target: y = r + gamma * (1 - done) * min(Q1'(s', a'), Q2'(s', a'));
+- both critics regress on y (weighted by the importance weights of prioritized replay);
+- every d critic updates: the actor ascends Q1(s, mu(s)) and the targets follow, softly
+  (tau) or by a hard copy.
+DDPG is the same machinery with one critic, no smoothing and d = 1.
+
+Actions live in the actor's tanh space, a in [-1, 1]^2; the car gets steer = a0 and
+throttle = (a1 + 1) / 2.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from racer.agents.base import Brain
+from racer.agents.noise import GaussianNoise, OUNoise
+from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
+from racer.agents.reward import CentreLine, shaped_reward
+from racer.car.params import OBS_SIZE, CarParams
+from racer.config import TD3Config
+from racer.errors import RacerError
+from racer.files import atomic_write
+
+FORMAT = "racer-td3"
+
+
+def mlp(sizes: list[int], out_activation: type[nn.Module] | None = None) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+        layers.append(nn.Linear(a, b))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU())
+    if out_activation is not None:
+        layers.append(out_activation())
+    return nn.Sequential(*layers)
+
+
+class Critics(nn.Module):
+    """k Q networks of (obs, action) -> value (k = 2 for TD3, 1 for DDPG), their weights
+    stacked so that all k run as one batched matmul per layer."""
+
+    def __init__(self, hidden: tuple[int, ...], twin: bool) -> None:
+        super().__init__()
+        k, sizes = (2 if twin else 1), [OBS_SIZE + 2, *hidden, 1]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for a, b in zip(sizes[:-1], sizes[1:], strict=True):
+            bound = 1.0 / a**0.5  # nn.Linear's initialization
+            self.weights.append(nn.Parameter(torch.empty(k, a, b).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(torch.empty(k, 1, b).uniform_(-bound, bound)))
+        self._layers = list(zip(self.weights, self.biases, strict=True))  # fast to iterate
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """(k, B, 1): every critic's value of each (obs, action) of the batch."""
+        layers = self._layers
+        h = torch.cat([obs, action], dim=1).expand(len(layers[0][0]), -1, -1)
+        for i, (w, b) in enumerate(layers):
+            h = torch.baddbmm(b, h, w)
+            if i < len(layers) - 1:
+                h = torch.relu(h)
+        return h
+
+
+def to_car_actions(a: np.ndarray) -> np.ndarray:
+    """Tanh-space actions (N, 2) to the car's: steer = a0, throttle = (a1 + 1) / 2."""
+    return np.stack([a[:, 0], (a[:, 1] + 1.0) / 2.0], axis=1)
+
+
+class TD3:
+    """The learner: actor, critics, their targets and optimizers, and the memory."""
+
+    def __init__(self, config: TD3Config, seed: int = 0) -> None:
+        self.config = c = config
+        torch.manual_seed(seed)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.actor = mlp([OBS_SIZE, *c.actor_hidden, 2], nn.Tanh)
+        self.critics = Critics(c.critic_hidden, c.twin_critics)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critics_target = copy.deepcopy(self.critics).requires_grad_(False)
+        # fused: one kernel for all parameters, several times faster on these small nets
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=c.critic_lr,
+                                           fused=True)
+        self._pairs = [(list(self.actor.parameters()), list(self.actor_target.parameters())),
+                       (list(self.critics.parameters()), list(self.critics_target.parameters()))]
+        if c.prioritized:
+            self.memory: ReplayBuffer = PrioritizedReplayBuffer(
+                c.memory, alpha=c.per_alpha, beta=c.per_beta, beta_steps=c.per_beta_steps,
+                epsilon=c.per_epsilon, seed=seed)
+        else:
+            self.memory = ReplayBuffer(c.memory, seed=seed)
+        self.critic_updates = 0
+        self.actor_updates = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The actor's tanh-space actions (N, 2) for obs (N, 6), without noise."""
+        with torch.no_grad():
+            return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+    def smoothing_noise(self, shape: tuple[int, ...]) -> torch.Tensor:
+        """Target policy smoothing: N(0, target_noise^2) clipped to +-target_noise_clip."""
+        c = self.config
+        noise = torch.randn(shape, generator=self.generator) * c.target_noise
+        return noise.clamp(-c.target_noise_clip, c.target_noise_clip)
+
+    @torch.no_grad()
+    def target_values(self, reward: torch.Tensor, next_obs: torch.Tensor,
+                      done: torch.Tensor) -> torch.Tensor:
+        """y = r + gamma * (1 - done) * min_k Q_k'(s', clip(mu'(s') + noise, -1, 1)), (B, 1)."""
+        next_action = self.actor_target(next_obs) + self.smoothing_noise((len(next_obs), 2))
+        q_next = self.critics_target(next_obs, next_action.clamp(-1.0, 1.0)).min(dim=0).values
+        return reward + self.config.gamma * (1.0 - done) * q_next
+
+    def update(self) -> float:
+        """One gradient step of the critics (and, every policy_delay, of the actor and the
+        targets) on a batch from memory. Returns the critic loss."""
+        c = self.config
+        b = self.memory.sample(c.batch_size)
+        obs, action = torch.from_numpy(b.obs), torch.from_numpy(b.actions)
+        reward, next_obs = torch.from_numpy(b.rewards)[:, None], torch.from_numpy(b.next_obs)
+        done, weight = torch.from_numpy(b.dones)[:, None], torch.from_numpy(b.weights)[:, None]
+
+        target = self.target_values(reward, next_obs, done)
+        q = self.critics(obs, action)  # (k, B, 1)
+        loss = (weight * (q - target) ** 2).mean(dim=(1, 2)).sum()
+        self.critic_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.critic_opt.step()
+        self.critic_updates += 1
+        self.memory.update_priorities(b.indices, (q[0] - target).detach().abs().numpy()[:, 0])
+
+        if self.critic_updates % c.policy_delay == 0:
+            actor_loss = -self.critics(obs, self.actor(obs))[0].mean()  # ascend Q1
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+            self.actor_updates += 1
+            self._follow_targets()
+        return loss.item()
+
+    def _follow_targets(self) -> None:
+        tau = 1.0 if self.config.target_update == "hard" else self.config.tau
+        with torch.no_grad():
+            for online, target in self._pairs:
+                torch._foreach_lerp_(target, online, tau)
+
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor.state_dict(), "critics": self.critics.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critics_target": self.critics_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
+            "critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        for name in ("actor", "critics", "actor_target", "critics_target", "actor_opt",
+                     "critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
+        self.critic_updates = int(state["critic_updates"])
+        self.actor_updates = int(state["actor_updates"])
+
+
+class TD3Brain(Brain):
+    """TD3 or DDPG driving ``config.cars`` cars: one batched actor call, each car its own
+    exploration noise, every car's transitions into one memory."""
+
+    extra_columns = ("transitions", "updates")
+
+    def __init__(self, config: TD3Config, seed: int = 0, params: CarParams | None = None,
+                 name: str = "td3") -> None:
+        self.name = name
+        self.config = config
+        self.seed = seed
+        self.params = params or CarParams()
+        self.n_cars = config.cars
+        self.learner = TD3(config, seed)
+        self.rng = np.random.default_rng([seed, 0x7D3])
+        if config.noise == "ou":
+            self.noise = OUNoise(self.n_cars, 2, config.ou_theta, config.ou_sigma, config.ou_dt,
+                                 rng=self.rng)
+        else:
+            self.noise = GaussianNoise(self.n_cars, 2, config.ou_sigma, rng=self.rng)
+        self.transitions = 0
+        self.episode = 0
+        self._update_credit = 0.0
+        self._line: CentreLine | None = None
+        self._position: np.ndarray | None = None
+        self._last: np.ndarray | None = None
+
+    def start(self, world) -> None:
+        self.world = world
+        self.noise.reset()
+        if self.config.reward == "progress":
+            if self._line is None or self._line_track is not world.track:
+                self._line, self._line_track = CentreLine(world.track.centerline), world.track
+            self._position = self._line.position(world.x, world.y)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.transitions < self.config.warmup:
+            a = self.rng.uniform(-1.0, 1.0, (self.n_cars, 2))
+        else:
+            a = np.clip(self.learner.act(obs) + self.noise.sample(), -1.0, 1.0)
+        self._last = a
+        return to_car_actions(a)
+
+    def observe(self, obs: np.ndarray, actions: np.ndarray, result) -> None:
+        live = result.crashed | self.world.alive  # the cars that moved this tick
+        progress = None
+        if self._line is not None:
+            position = self._line.position(self.world.x, self.world.y)
+            progress = self._line.gained(self._position, position)
+            self._position = position
+        reward = shaped_reward(self.config.reward, result.obs, progress, result.gained,
+                               result.crashed, self.config.crash_penalty,
+                               self.params.top_speed)
+        if live.any():
+            self.learner.memory.add(obs[live], self._last[live].astype(np.float32),
+                                    reward[live], result.obs[live],
+                                    result.crashed[live].astype(np.float32))
+            self.transitions += int(live.sum())
+        if len(self.learner.memory) >= max(self.config.learning_starts, self.config.batch_size):
+            self._update_credit += self.config.updates_per_tick
+            while self._update_credit >= 1.0:
+                self.learner.update()
+                self._update_credit -= 1.0
+
+    def finish(self, world) -> dict[str, float]:
+        self.episode += 1
+        return {"transitions": self.transitions, "updates": self.learner.critic_updates}
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"index": np.array(self.episode)}
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """model.pt: the actor (what eval and play drive with), the critics, targets,
+        optimizers and counters; loadable with torch.load(weights_only=True)."""
+        c = self.config
+        payload = {
+            "format": FORMAT, "version": 1, "algorithm": self.name,
+            "actor_hidden": list(c.actor_hidden), "critic_hidden": list(c.critic_hidden),
+            "twin_critics": c.twin_critics,
+            "car": [self.params.acceleration, self.params.friction, self.params.max_speed,
+                    self.params.rotation_speed],
+            "episode": self.episode, "transitions": self.transitions,
+            **self.learner.state_dict(),
+        }
+        atomic_write(path, lambda temp: torch.save(payload, temp), suffix=".pt")
+        if c.save_memory:
+            memory = Path(path).with_name("memory.npz")
+            state = self.learner.memory.state_dict()
+            atomic_write(memory, lambda temp: np.savez(temp, **state), suffix=".npz")
+
+    def restore(self, path: str | os.PathLike[str]) -> None:
+        """Continue from a saved model.pt (and memory.npz beside it, when there is one)."""
+        payload = load_payload(path)
+        self.learner.load_state_dict(payload)
+        self.episode, self.transitions = int(payload["episode"]), int(payload["transitions"])
+        memory = Path(path).with_name("memory.npz")
+        if memory.is_file():
+            try:
+                with np.load(memory, allow_pickle=False) as data:
+                    self.learner.memory.load_state_dict({k: data[k] for k in data.files})
+            except (OSError, ValueError, KeyError) as error:
+                raise RacerError(f"{memory}: cannot restore the replay memory ({error})") from None
+        # without the memory, learning waits for it to refill: no updates on too few
+
+
+class ActorDriver(Brain):
+    """A trained TD3 / DDPG actor driving, without noise: for eval and the window."""
+
+    name = "actor"
+
+    def __init__(self, actor: nn.Module, params: CarParams, n_cars: int = 1) -> None:
+        self.actor, self.params, self.n_cars = actor, params, n_cars
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            a = self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+        return to_car_actions(a)
+
+
+def load_payload(path: str | os.PathLike[str]) -> dict:
+    """A model.pt of ours, loaded without pickle; RacerError naming the file otherwise."""
+    source = str(path)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise RacerError(f"{source}: no such file") from None
+    except IsADirectoryError:
+        raise RacerError(f"{source}: is a directory, not a model file") from None
+    except Exception as error:  # torch raises many kinds for a file that is not its own
+        reason = str(error).splitlines()[0][:100] if str(error) else type(error).__name__
+        raise RacerError(f"{source}: not a racer TD3 model ({reason})") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise RacerError(f"{source}: not a racer TD3 model (no format '{FORMAT}')")
+    return payload
+
+
+def load_actor(path: str | os.PathLike[str]) -> tuple[nn.Module, CarParams]:
+    """The actor of a saved model.pt and the car it was trained with."""
+    payload = load_payload(path)
+    try:
+        actor = mlp([OBS_SIZE, *payload["actor_hidden"], 2], nn.Tanh)
+        actor.load_state_dict(payload["actor"])
+        params = CarParams(*(float(v) for v in payload["car"]))
+    except (KeyError, RuntimeError, TypeError, ValueError) as error:
+        reason = str(error).splitlines()[0][:100]
+        raise RacerError(f"{path}: a damaged TD3 model ({reason})") from None
+    return actor.eval(), params

@@ -1,0 +1,165 @@
+"""TD3 and DDPG: the target, the delayed actor, smoothing, noise, rewards, saving, and a
+real learning signal."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from racer.agents.noise import GaussianNoise, OUNoise
+from racer.agents.reward import CentreLine, paper_reward, shaped_reward
+from racer.agents.td3 import TD3, ActorDriver, TD3Brain, load_actor, to_car_actions
+from racer.config import TD3Config
+from racer.errors import RacerError
+
+SMALL = replace(TD3Config(), batch_size=8, memory=1000, learning_starts=8, warmup=0)
+
+
+def filled(config: TD3Config, n: int = 64, seed: int = 0) -> TD3:
+    learner = TD3(config, seed)
+    rng = np.random.default_rng(seed)
+    learner.memory.add(rng.random((n, 6), dtype=np.float32),
+                       rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+                       rng.standard_normal(n).astype(np.float32),
+                       rng.random((n, 6), dtype=np.float32),
+                       (rng.random(n) < 0.3).astype(np.float32))
+    return learner
+
+
+def test_the_target_is_the_clipped_double_q_formula():
+    learner = filled(replace(SMALL, target_noise=0.0))
+    reward = torch.tensor([[1.0], [-2.0], [0.5]])
+    next_obs = torch.rand(3, 6)
+    done = torch.tensor([[0.0], [1.0], [0.0]])
+    with torch.no_grad():
+        a = learner.actor_target(next_obs)
+        x = torch.cat([next_obs, a], dim=1)
+        q = []
+        for k in range(2):  # each critic by hand, from its stacked weights
+            h = x
+            layers = list(zip(learner.critics_target.weights, learner.critics_target.biases,
+                              strict=True))
+            for i, (w, b) in enumerate(layers):
+                h = h @ w[k] + b[k]
+                if i < len(layers) - 1:
+                    h = torch.relu(h)
+            q.append(h)
+        expected = reward + 0.99 * (1 - done) * torch.min(q[0], q[1])
+    torch.testing.assert_close(learner.target_values(reward, next_obs, done), expected)
+    assert learner.target_values(reward, next_obs, done)[1, 0] == -2.0  # a crash: no bootstrap
+
+
+def test_ddpg_uses_its_one_critic():
+    learner = filled(replace(SMALL, target_noise=0.0).as_ddpg())
+    assert len(learner.critics.weights[0]) == 1
+    next_obs, reward, done = torch.rand(4, 6), torch.zeros(4, 1), torch.zeros(4, 1)
+    with torch.no_grad():
+        q = learner.critics_target(next_obs, learner.actor_target(next_obs))[0]
+    torch.testing.assert_close(learner.target_values(reward, next_obs, done), 0.99 * q)
+
+
+def test_the_actor_and_targets_move_only_every_d_critic_steps():
+    learner = filled(replace(SMALL, policy_delay=3))
+    snapshot = lambda m: [p.detach().clone() for p in m.parameters()]  # noqa: E731
+    moved = []
+    for step in range(1, 7):
+        actor, target = snapshot(learner.actor), snapshot(learner.critics_target)
+        learner.update()
+        changed = any(not torch.equal(a, b) for a, b in zip(actor, learner.actor.parameters()))
+        target_changed = any(not torch.equal(a, b)
+                             for a, b in zip(target, learner.critics_target.parameters()))
+        assert changed == target_changed
+        moved.append(changed)
+    assert moved == [False, False, True, False, False, True]
+    assert learner.critic_updates == 6 and learner.actor_updates == 2
+
+
+def test_smoothing_noise_stays_clipped():
+    learner = TD3(replace(SMALL, target_noise=10.0, target_noise_clip=0.5))
+    noise = learner.smoothing_noise((10_000, 2))
+    assert noise.abs().max() <= 0.5 and (noise.abs() == 0.5).float().mean() > 0.9
+
+
+def test_hard_target_updates_copy_the_online_networks():
+    learner = filled(replace(SMALL, target_update="hard", policy_delay=1))
+    learner.update()
+    for p, tp in zip(learner.actor.parameters(), learner.actor_target.parameters()):
+        assert torch.equal(p, tp)
+
+
+def test_ou_noise_has_its_stationary_statistics_and_resets():
+    noise = OUNoise(2000, 2, theta=0.15, sigma=0.2, dt=1.0, rng=np.random.default_rng(0))
+    for _ in range(200):
+        x = noise.sample()
+    assert x.std() == pytest.approx(noise.stationary_std(), rel=0.05)
+    assert abs(x.mean()) < 0.02
+    lagged = np.corrcoef(x.ravel(), noise.sample().ravel())[0, 1]
+    assert lagged == pytest.approx(1 - 0.15, abs=0.03)  # the one-step autocorrelation
+    noise.reset()
+    assert (noise.x == 0).all()
+    assert GaussianNoise(5000, 2, 0.3, np.random.default_rng(1)).sample().std() == \
+        pytest.approx(0.3, rel=0.05)
+
+
+def test_the_papers_reward_on_hand_made_observations():
+    obs = np.array([
+        [0.9, 0.9, 0.9, 0.9, 0.9, 0.5],   # clear and fast: 5 + 2
+        [0.9, 0.9, 0.9, 0.9, 0.9, 0.15],  # clear, useful speed: 5 + 0.5
+        [0.9, 0.3, 0.9, 0.9, 0.9, 0.5],   # a wall near: -0.5 + 2
+        [0.9, 0.9, 0.9, 0.9, 0.9, 0.05],  # too slow: -0.5 + 0.1
+        [0.9, 0.9, 0.9, 0.9, 0.9, 0.0],   # standing: -0.5
+        [0.9, 0.9, 0.9, 0.9, 0.9, 0.25],  # 5 + 1
+    ], dtype=np.float32)
+    np.testing.assert_allclose(paper_reward(obs), [7.0, 5.5, 1.5, -0.4, -0.5, 6.0])
+
+
+def test_progress_reward_is_distance_along_the_road_and_a_crash_costs():
+    square = np.array([[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0], [0.0, 1000.0]])
+    line = CentreLine(square)
+    before = line.position(np.array([100.0, 990.0, 10.0]), np.array([5.0, 500.0, 30.0]))
+    after = line.position(np.array([119.0, 1010.0, 30.0]), np.array([-5.0, 519.0, 5.0]))
+    np.testing.assert_allclose(before, [100.0, 1500.0, 3970.0])
+    np.testing.assert_allclose(line.gained(before, after), [19.0, 19.0, 60.0])  # across 0
+    reward = shaped_reward("progress", np.zeros((3, 6)), line.gained(before, after),
+                           np.zeros(3), np.array([False, True, False]), 5.0, 19.0)
+    np.testing.assert_allclose(reward, [1.0, 1.0 - 5.0, 60 / 19], rtol=1e-6)
+
+
+def test_save_load_drives_with_the_same_actions(tmp_path):
+    brain = TD3Brain(SMALL, seed=3)
+    obs = np.random.default_rng(0).random((5, 6), dtype=np.float32)
+    brain.save(tmp_path / "model.pt")
+    actor, params = load_actor(tmp_path / "model.pt")
+    np.testing.assert_allclose(ActorDriver(actor, params, 5).act(obs),
+                               to_car_actions(brain.learner.act(obs)), atol=1e-7)
+    other = TD3Brain(SMALL, seed=4)
+    other.restore(tmp_path / "model.pt")
+    np.testing.assert_allclose(other.learner.act(obs), brain.learner.act(obs), atol=1e-7)
+
+
+@pytest.mark.parametrize("content", [b"not a torch file", b"PK\x03\x04garbage"])
+def test_a_file_that_is_not_our_model_is_a_one_line_error(tmp_path, content):
+    path = tmp_path / "model.pt"
+    path.write_bytes(content)
+    with pytest.raises(RacerError, match="not a racer TD3 model") as error:
+        load_actor(path)
+    assert "model.pt" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_torch_file_of_someone_else_is_refused(tmp_path):
+    path = tmp_path / "model.pt"
+    torch.save({"weights": torch.zeros(3)}, path)
+    with pytest.raises(RacerError, match="no format"):
+        load_actor(path)
+
+
+def test_n_cars_share_one_memory_and_each_has_its_own_noise():
+    from racer.track import generate_track
+    from racer.training import Session
+
+    brain = TD3Brain(replace(SMALL, cars=4, warmup=0, learning_starts=10**9), seed=0)
+    session = Session(brain, seed=0, track=generate_track(2), max_ticks=30)
+    session.run(1)
+    assert brain.transitions == len(brain.learner.memory) > 30  # 4 cars' transitions
+    assert len({tuple(row) for row in brain.noise.x.round(6)}) == 4
