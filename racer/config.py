@@ -80,9 +80,9 @@ class TD3Config:
     """Hidden layers of the actor 6-32-32-2 (tanh outputs: steer, 2 * throttle - 1)."""
     critic_hidden: tuple[int, ...] = (32, 32)
     """Hidden layers of each critic (6 + 2)-32-32-1."""
-    actor_lr: float = 1e-3
+    actor_lr: float = 3e-4
     """Adam learning rate of the actor."""
-    critic_lr: float = 1e-3
+    critic_lr: float = 3e-4
     """Adam learning rate of the critics."""
     gamma: float = 0.99
     """Discount per tick."""
@@ -118,8 +118,11 @@ class TD3Config:
     """Ornstein-Uhlenbeck mean reversion."""
     ou_sigma: float = 0.2
     """Ornstein-Uhlenbeck (or Gaussian) noise scale."""
-    ou_dt: float = 1e-2
-    """Ornstein-Uhlenbeck time step."""
+    ou_dt: float = 1.0
+    """Ornstein-Uhlenbeck time step, in ticks. 1: the noise forgets itself in about 7 ticks;
+    0.01 (a common choice) keeps one bias for a whole episode, and a car that steers 0.36
+    off for 30 s learns far less (measured: 74% against 23% of the pursuit driver's mean
+    on unseen tracks after 200 episodes, with learning rates 3e-4)."""
     warmup: int = 2000
     """Transitions of uniformly random actions before the actor drives."""
     learning_starts: int = 1000

@@ -63,12 +63,13 @@ def test_the_actor_and_targets_move_only_every_d_critic_steps():
     learner = filled(replace(SMALL, policy_delay=3))
     snapshot = lambda m: [p.detach().clone() for p in m.parameters()]  # noqa: E731
     moved = []
-    for step in range(1, 7):
+    for _ in range(6):
         actor, target = snapshot(learner.actor), snapshot(learner.critics_target)
         learner.update()
-        changed = any(not torch.equal(a, b) for a, b in zip(actor, learner.actor.parameters()))
-        target_changed = any(not torch.equal(a, b)
-                             for a, b in zip(target, learner.critics_target.parameters()))
+        changed = any(not torch.equal(a, b)
+                      for a, b in zip(actor, learner.actor.parameters(), strict=True))
+        target_changed = any(not torch.equal(a, b) for a, b in
+                             zip(target, learner.critics_target.parameters(), strict=True))
         assert changed == target_changed
         moved.append(changed)
     assert moved == [False, False, True, False, False, True]
@@ -84,7 +85,8 @@ def test_smoothing_noise_stays_clipped():
 def test_hard_target_updates_copy_the_online_networks():
     learner = filled(replace(SMALL, target_update="hard", policy_delay=1))
     learner.update()
-    for p, tp in zip(learner.actor.parameters(), learner.actor_target.parameters()):
+    for p, tp in zip(learner.actor.parameters(), learner.actor_target.parameters(),
+                     strict=True):
         assert torch.equal(p, tp)
 
 
