@@ -167,3 +167,28 @@ def test_train_and_eval_on_a_track_file(tmp_path, capsys):
     capsys.readouterr()
     assert main(["eval", str(out), "--track", str(track), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["tracks"] == 1
+
+
+@pytest.mark.parametrize("agent", ["td3", "ddpg"])
+def test_td3_and_ddpg_train_resume_and_evaluate(tmp_path, agent, capsys):
+    out = tmp_path / agent
+    assert main(["train", "--agent", agent, "--episodes", "2", "--seed", "1", "--out",
+                 str(out), "--quiet"]) == 0
+    history = History.read_csv(out / "history.csv")
+    assert history.columns[-2:] == ("transitions", "updates") and len(history) == 2
+    assert main(["train", "--resume", str(out), "--episodes", "3", "--quiet"]) == 0
+    rows = History.read_csv(out / "history.csv").rows
+    assert [r["index"] for r in rows] == [0, 1, 2]
+    assert rows[2]["transitions"] > rows[1]["transitions"]
+    capsys.readouterr()
+    assert main(["eval", str(out), "--tracks", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["tracks"] == 2
+
+
+def test_bench_per_and_td3_print_their_figures(capsys):
+    assert main(["bench", "td3", "--seconds", "0.4", "--json"]) == 0
+    td3 = json.loads(capsys.readouterr().out)
+    assert td3["updates_per_s"] > 0 and td3["batch"] == 512
+    assert main(["bench", "per", "--json"]) == 0
+    per = json.loads(capsys.readouterr().out)
+    assert per["ms_at_10k"] > 0 and per["ms_at_1m"] > 0
