@@ -128,7 +128,8 @@ class App(pyglet.window.Window):
         pyglet.gl.glClearColor(0.11, 0.13, 0.15, 1.0)
         icon = ASSETS / "icon.png"
         if icon.is_file():
-            self.set_icon(pyglet.image.load(str(icon)))
+            with open(icon, "rb") as file:
+                self.set_icon(pyglet.image.load(str(icon), file=file))
         self.keys = key.KeyStateHandler()
         self.push_handlers(self.keys)
         self.menu = Menu([(m.title, m.description) for m in MODES])
@@ -470,7 +471,8 @@ class App(pyglet.window.Window):
                                                                                "race")
         plot_history(self.session.history, path, title=f"{self.mode.title} - {path.parent.name}",
                      x_label=x_label)
-        self.overlay.show_image("history", pyglet.image.load(str(path)))
+        with open(path, "rb") as file:
+            self.overlay.show_image("history", pyglet.image.load(str(path), file=file))
         self.say(f"wrote {path}")
 
     def _run_dir(self) -> Path:

@@ -398,7 +398,9 @@ class CarsView:
         ring_group = MeshGroup(flat_shader(), order=0)
         car_group = pyglet.graphics.Group(order=1)
         self._label_group = pyglet.graphics.Group(order=2)
-        image = pyglet.image.load(str(ASSETS / "car.png"))
+        path = ASSETS / "car.png"
+        with open(path, "rb") as file:  # closed here: pyglet leaves a file it opened open
+            image = pyglet.image.load(str(path), file=file)
         image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
         self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
                         for _ in range(n_cars)]
