@@ -16,7 +16,6 @@ Rendering imports pyglet (through :mod:`racer.ui`) only when a ``render_mode`` i
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -30,15 +29,13 @@ from gymnasium.vector.utils import batch_space
 
 from racer.agents.reward import REWARDS, CentreLine, shaped_reward
 from racer.car.params import OBS_SIZE, CarParams
-from racer.errors import ActionError, ConfigError, RacerError
+from racer.errors import ActionError, ConfigError
 from racer.track import Track, generate_track
 from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, World
 
 ENV_ID = "racer/Race-v0"
 TRACK_SEEDS = 2**30
 """A reset without a seed races the track of a seed drawn from [0, TRACK_SEEDS)."""
-FRAME_SIZE = (640, 400)
-"""Width and height px of a rendered frame."""
 
 
 def observation_space() -> spaces.Box:
@@ -253,7 +250,7 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.max_ticks = int(max_ticks)
         self.car = params
         self._race = _Race(reward, fixed, self.max_ticks, params, float(crash_penalty))
-        self._renderer: _Renderer | None = None
+        self._renderer: Any = None
         self._last_frame = 0.0
 
     @property
@@ -300,9 +297,9 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             self._renderer.close()
             self._renderer = None
 
-    def _renderer_for(self) -> _Renderer:
+    def _renderer_for(self) -> Any:
         if self._renderer is None:
-            self._renderer = _Renderer(visible=self.render_mode == "human")
+            self._renderer = _frame_renderer(visible=self.render_mode == "human")
         return self._renderer
 
     def _show(self) -> None:
@@ -354,7 +351,7 @@ class RaceVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._obs = np.zeros((self.num_envs, OBS_SIZE), dtype=np.float32)  # (N, 6)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)  # (N,) ended last step
-        self._renderer: _Renderer | None = None
+        self._renderer: Any = None
 
     @property
     def worlds(self) -> list[World | None]:
@@ -418,7 +415,7 @@ class RaceVectorEnv(VectorEnv):
         if any(world is None for world in self.worlds):
             raise gymnasium.error.ResetNeeded("call reset() before render()")
         if self._renderer is None:
-            self._renderer = _Renderer(visible=False, slots=self.num_envs)
+            self._renderer = _frame_renderer(visible=False, slots=self.num_envs)
         return tuple(self._renderer.frame(world, slot=i)
                      for i, world in enumerate(self.worlds))
 
@@ -433,105 +430,11 @@ class RaceVectorEnv(VectorEnv):
         return self._rngs[i]
 
 
-# ------------------------------------------------------------------------------ rendering
+def _frame_renderer(visible: bool, slots: int = 1) -> Any:
+    """The window renderer (racer.ui.frames), imported only when a render mode is used."""
+    from racer.ui.frames import FrameRenderer
 
-
-def _import_pyglet(headless: bool) -> Any:
-    """pyglet with its window module. If no window was opened yet (``pyglet.window`` and
-    ``pyglet.gl`` not imported), ``headless`` chooses pyglet's headless mode (EGL); a
-    visible window then needs a display. Once imported, pyglet is used as it is."""
-    if "pyglet.window" not in sys.modules and "pyglet.gl" not in sys.modules:
-        import pyglet
-
-        if headless:
-            pyglet.options["headless"] = True
-        elif not pyglet.options["headless"]:
-            from racer.ui.launch import display_available
-
-            if not display_available():
-                raise RacerError("render_mode 'human' needs a display (DISPLAY or "
-                                 "WAYLAND_DISPLAY); use render_mode 'rgb_array'")
-    import pyglet
-    import pyglet.window
-
-    return pyglet
-
-
-class _Renderer:
-    """A pyglet window (hidden unless ``visible``) drawing a World's track and car, the view
-    centred on car 0. ``slots``: how many worlds it draws in turn (one track view each)."""
-
-    def __init__(self, visible: bool, slots: int = 1) -> None:
-        pyglet = _import_pyglet(headless=not visible)
-        from racer.ui import render
-        from racer.ui.camera import Camera
-
-        self._pyglet, self._render = pyglet, render
-        width, height = FRAME_SIZE
-        try:
-            # 8 bits a channel: headless EGL's default config is RGB 565, which shifts colours.
-            config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8,
-                                      double_buffer=True)
-            try:
-                self.window = pyglet.window.Window(width, height, caption="racer",
-                                                   visible=visible, config=config)
-            except pyglet.window.NoSuchConfigException:
-                self.window = pyglet.window.Window(width, height, caption="racer",
-                                                   visible=visible)
-        except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
-            raise RacerError(f"cannot open a window: {error}") from None
-        self.camera = Camera()
-        self._tracks: list[Track | None] = [None] * slots
-        self._track_views: list[Any] = [None] * slots
-        self._cars = render.CarsView(1)
-        self.user_closed = False
-
-    def draw(self, world: World, slot: int = 0) -> None:
-        """Draw ``world`` (its track and car 0) into the back buffer."""
-        window = self.window
-        window.switch_to()
-        if self._tracks[slot] is not world.track:
-            if self._track_views[slot] is not None:
-                self._track_views[slot].delete()
-            self._track_views[slot] = self._render.TrackView(world.track)
-            self._tracks[slot] = world.track
-        self.camera.jump(world.x[0], world.y[0])
-        window.view = self.camera.view(*FRAME_SIZE)
-        self._cars.update(world.x[:1], world.y[:1], world.angle[:1], world.alive[:1])
-        window.clear()
-        self._track_views[slot].draw()
-        self._cars.draw()
-
-    def frame(self, world: World, slot: int = 0) -> np.ndarray:
-        """``(H, W, 3)`` uint8 of ``world`` drawn, row 0 at the top."""
-        self.draw(world, slot)
-        buffer = self._pyglet.image.get_buffer_manager().get_color_buffer()
-        data = buffer.get_image_data()
-        rgba = np.frombuffer(data.get_data("RGBA", data.width * 4), dtype=np.uint8)
-        return rgba.reshape(data.height, data.width, 4)[::-1, :, :3].copy()
-
-    def show(self, world: World) -> None:
-        """Draw ``world`` in the window and put it on screen, handling its events; once the
-        user closes the window it stays closed and nothing more is drawn."""
-        if self.user_closed:
-            return
-        self.window.dispatch_events()
-        if self.window.has_exit:
-            self.user_closed = True
-            self.window.close()
-            return
-        self.draw(world)
-        self.window.flip()
-
-    def close(self) -> None:
-        if not self.user_closed:
-            self.window.switch_to()
-            for view in self._track_views:
-                if view is not None:
-                    view.delete()
-            self._cars.delete()
-            self.window.close()
-            self.user_closed = True
+    return FrameRenderer(visible, slots)
 
 
 if ENV_ID not in gymnasium.registry:
