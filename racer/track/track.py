@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from racer.car.params import CAR_RADIUS
+from racer.car.wallgrid import point_segment_distance
 from racer.errors import TrackError
 from racer.track.layouts import all_loops
 from racer.track.pieces import HALF_WIDTH, TILE, Piece, edge_towards, piece_table
@@ -217,7 +218,8 @@ class Track:
             raise TrackError(
                 f"{source}: spawn ({sp[0, 0]:.0f}, {sp[0, 1]:.0f}) is not on the road"
             )
-        dist = float(_point_segment_distance(sp, self._walls).min())
+        dist = float(point_segment_distance(sp[0, 0], sp[0, 1],
+                                            self._walls.reshape(-1, 4)).min())
         if dist < CAR_RADIUS:
             raise TrackError(
                 f"{source}: spawn ({sp[0, 0]:.0f}, {sp[0, 1]:.0f}) is {dist:.1f} px from a "
@@ -504,17 +506,6 @@ def _inside_parity(points: np.ndarray, walls: np.ndarray) -> np.ndarray:
     xint = ax + (py - ay) * (bx - ax) / dy
     crossings = np.count_nonzero(straddle & (px < xint), axis=1)
     return crossings % 2 == 1
-
-
-def _point_segment_distance(points: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """``(n, M)`` distances px from ``points (n, 2)`` to segments ``walls (M, 2, 2)``."""
-    a = walls[None, :, 0]
-    u = walls[None, :, 1] - a
-    w = points[:, None, :] - a
-    uu = np.sum(u * u, axis=2)
-    t = np.clip(np.sum(w * u, axis=2) / np.where(uu > 0, uu, 1.0), 0.0, 1.0)
-    d = w - t[..., None] * u
-    return np.hypot(d[..., 0], d[..., 1])
 
 
 # ------------------------------------------------------------------ generation
