@@ -10,9 +10,7 @@ from __future__ import annotations
 import numbers
 import os
 import re
-import secrets
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO
 
@@ -20,6 +18,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from racer.errors import RacerError
+from racer.files import atomic_write, atomic_write_text
 
 LEADING = ("index", "max", "mean")
 WINDOW = 10  # points in the moving averages of plot_history, as in the paper's figures
@@ -47,18 +46,6 @@ def _parse(text: str) -> int | float:
 def _line(values: Sequence[int | float]) -> str:
     """One CSV line; floats as repr() so that they read back exactly."""
     return ",".join(str(v) if isinstance(v, int) else repr(float(v)) for v in values) + "\n"
-
-
-@contextmanager
-def _replacing(path: Path, suffix: str) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}{suffix}")
-    try:
-        yield tmp  # created by the caller, with the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 class History:
@@ -219,12 +206,9 @@ class HistoryWriter:
     @staticmethod
     def rewrite(path: str | os.PathLike[str], history: History) -> None:
         """Replace ``path`` atomically by ``history`` (on resume: drop rows past the model)."""
-        path = Path(path)
-        with _replacing(path, ".tmp") as tmp, open(tmp, "w", encoding="utf-8") as f:
-            f.write(",".join(history.columns) + "\n")
-            f.writelines(_line(list(r.values())) for r in history._rows)
-            f.flush()
-            os.fsync(f.fileno())
+        text = ",".join(history.columns) + "\n"
+        text += "".join(_line(list(r.values())) for r in history._rows)
+        atomic_write_text(path, text, sync=True)
 
 
 def moving_average(values: Sequence[float] | np.ndarray, window: int = 10) -> np.ndarray:
@@ -285,6 +269,4 @@ def plot_history(
         ax_wall.grid(alpha=0.3)
         bottom = ax_wall
     bottom.set_xlabel(x_label or "generation")
-    target = Path(path)
-    with _replacing(target, ".png") as tmp:
-        fig.savefig(tmp, format="png")
+    atomic_write(path, lambda temp: fig.savefig(temp, format="png"), suffix=".png")

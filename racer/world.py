@@ -102,7 +102,7 @@ class World:
 
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every car one tick under actions (N, 2): steer, throttle."""
-        actions = np.asarray(actions, dtype=np.float64)
+        actions = np.ascontiguousarray(actions, dtype=np.float64)
         if actions.shape != (self.n_cars, 2):
             raise ActionError(
                 f"actions: shape {actions.shape}; expected ({self.n_cars}, 2): steer, throttle"
@@ -113,7 +113,7 @@ class World:
         if self.backend == "numba":
             g = self.grid
             n_alive = fast.tick(self._state, self.alive, self.score, self.params,
-                                np.ascontiguousarray(actions), g.segments, g.cell_start,
+                                actions, g.segments, g.cell_start,
                                 g.cell_segs, self._grid_meta, self.checkpoints, obs, gained,
                                 crashed)
             if n_alive < 0:

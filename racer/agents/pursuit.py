@@ -12,8 +12,6 @@ Two facts of the car's dynamics make the plan exact rather than tuned:
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from racer.car.params import CarParams
@@ -44,7 +42,7 @@ class PursuitDriver:
         if corner_margin is None:
             corner_margin = practise(track, self.params, look_ahead, ticks)
         self.corner_margin = corner_margin
-        self.points, self.heading, self.speed_plan = plan(track.centerline, self.params,
+        self.points, self.speed_plan = plan(track.centerline, self.params,
                                                           corner_margin)
 
     def act(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray,
@@ -86,9 +84,9 @@ def practise(track, params: CarParams, look_ahead: tuple[float, float], ticks: i
 
 
 def plan(centerline: np.ndarray, params: CarParams,
-         corner_margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Resample the closed centre line every STEP px; returns points (Q, 2), heading (Q,)
-    degrees, and the planned speed (Q,) px/tick at each point."""
+         corner_margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Resample the closed centre line every STEP px; returns points (Q, 2) and the
+    planned speed (Q,) px/tick at each point."""
     closed = np.vstack([centerline, centerline[:1]])
     seg = np.hypot(*np.diff(closed, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
@@ -117,9 +115,4 @@ def plan(centerline: np.ndarray, params: CarParams,
     ramp = drop * np.arange(2 * q)
     allowed = np.minimum.accumulate((twice + ramp)[::-1])[::-1] - ramp
     speed_plan = np.maximum(allowed[:q], 0.5)
-    return points, heading, speed_plan
-
-
-def speed_limit_for_radius(radius: float, params: CarParams) -> float:
-    """Fastest speed (px/tick) at which a full-lock turn has at most this radius (px)."""
-    return params.rotation_speed * math.pi / 180.0 * radius
+    return points, speed_plan

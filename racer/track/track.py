@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ import numpy as np
 from racer.car.params import CAR_RADIUS
 from racer.car.wallgrid import point_segment_distance
 from racer.errors import TrackError
+from racer.files import atomic_write_text
 from racer.track.layouts import all_loops
 from racer.track.pieces import HALF_WIDTH, TILE, Piece, edge_towards, piece_table
 
@@ -247,24 +247,10 @@ class Track:
         directory, then ``os.replace``). Floats are written exactly (repr round-trips)."""
         path = Path(path)
         text = json.dumps(self.to_json_dict(), allow_nan=False, separators=(",", ":"))
-        directory = path.parent if str(path.parent) else Path(".")
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+            atomic_write_text(path, text + "\n")
         except OSError as e:
             raise TrackError(f"{path}: cannot write: {e.strerror or e}") from None
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-                f.write("\n")
-            os.replace(tmp, path)
-        except BaseException as e:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            if isinstance(e, OSError):
-                raise TrackError(f"{path}: cannot write: {e.strerror or e}") from None
-            raise
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Track:

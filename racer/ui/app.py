@@ -27,7 +27,7 @@ from racer.agents.evolution import Evolution, rank
 from racer.agents.human import HumanBrain
 from racer.agents.models import load_driver
 from racer.agents.td3 import TD3Brain
-from racer.config import Config
+from racer.config import Config, write_config
 from racer.errors import RacerError
 from racer.metrics import HistoryWriter, plot_history
 from racer.runs import brain_model_name
@@ -449,8 +449,6 @@ class App(pyglet.window.Window):
             self.say("nothing to save yet: no generation has finished")
             return
         run_dir = self._run_dir()
-        from racer.config import write_config
-
         write_config(self.run_config.with_overrides("run", agent=brain.name if brain.name in
                                                     ("ea", "td3", "ddpg") else None),
                      run_dir / "config.toml")
