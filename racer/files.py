@@ -1,5 +1,6 @@
-"""Atomic writes: a temporary file in the same directory, then a rename, so a reader never
-sees half a file and a crash leaves the old one whole."""
+"""Files: atomic writes (a temporary file in the same directory, then a rename, so a reader
+never sees half a file and a crash leaves the old one whole), and the one reader whose
+faults all become a one-line RacerError naming the file."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import os
 import secrets
 from collections.abc import Callable
 from pathlib import Path
+
+from racer.errors import RacerError
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[str], None],
@@ -34,3 +37,42 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, sync: bool = Fals
                 os.fsync(f.fileno())
 
     atomic_write(path, write)
+
+
+def read_bytes(path: str | os.PathLike[str], what: str,
+               error: type[Exception] | None = None) -> bytes:
+    """The bytes of file ``path``; for every fault ``error`` (RacerError by default) with a
+    message naming the file: no such file, a directory (not ``what``, e.g. "a track file"),
+    permission denied, or the system's reason."""
+    error = error or RacerError
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except FileNotFoundError:
+        raise error(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a directory, not {what}") from None
+    except PermissionError:
+        raise error(f"{path}: permission denied") from None
+    except OSError as e:
+        raise error(f"{path}: cannot read ({e.strerror or short_reason(e)})") from None
+
+
+def read_text(path: str | os.PathLike[str], what: str,
+              error: type[Exception] | None = None) -> str:
+    """The UTF-8 text of file ``path`` (a byte-order mark is dropped), as read_bytes; a file
+    that is not UTF-8 raises ``error`` naming the offset of the first bad byte."""
+    raw = read_bytes(path, what, error)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise (error or RacerError)(f"{path}: not UTF-8 text (bad byte at offset {e.start})"
+                                    ) from None
+
+
+def short_reason(error: BaseException, limit: int = 120) -> str:
+    """A library's error message cut to its first line and ``limit`` characters (its type's
+    name when it has none), for one-line user errors."""
+    text = str(error).splitlines()[0].strip() if str(error).strip() else ""
+    text = text or type(error).__name__
+    return text if len(text) <= limit else text[: limit - 3] + "..."
