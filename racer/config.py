@@ -16,6 +16,7 @@ from typing import Any
 
 from racer.car.params import CarParams
 from racer.errors import ConfigError
+from racer.files import atomic_write_text, read_text
 
 AGENTS = ("ea", "td3", "ddpg")
 
@@ -222,17 +223,11 @@ def load_config(path: str | os.PathLike[str] | None) -> Config:
     if path is None:
         return Config().check()
     source = str(path)
+    text = read_text(path, "a TOML file", ConfigError)
     try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{source}: is a directory, not a TOML file") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{source}: not valid TOML ({error})") from None
-    except OSError as error:
-        raise ConfigError(f"{source}: cannot read ({error.strerror})") from None
     return config_from_dict(data, source)
 
 
@@ -330,6 +325,4 @@ def _toml_value(value: Any) -> str:
 
 def write_config(config: Config, path: str | os.PathLike[str]) -> None:
     """Write config.toml atomically."""
-    from racer.files import atomic_write_text
-
     atomic_write_text(Path(path), config_to_toml(config))

@@ -76,3 +76,20 @@ def short_reason(error: BaseException, limit: int = 120) -> str:
     text = str(error).splitlines()[0].strip() if str(error).strip() else ""
     text = text or type(error).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def read_npz(path: str | os.PathLike[str], what: str,
+             error: type[Exception] | None = None) -> dict:
+    """The arrays of a numpy .npz file, loaded without pickle, as read_bytes; a file that is
+    not an .npz raises ``error`` saying it is not ``what``."""
+    import io
+    import zipfile
+
+    import numpy as np
+
+    raw = read_bytes(path, what, error)
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as e:
+        raise (error or RacerError)(f"{path}: not {what} ({short_reason(e)})") from None

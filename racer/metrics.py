@@ -18,7 +18,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from racer.errors import RacerError
-from racer.files import atomic_write, atomic_write_text
+from racer.files import atomic_write, atomic_write_text, read_text
 
 LEADING = ("index", "max", "mean")
 WINDOW = 10  # points in the moving averages of plot_history, as in the paper's figures
@@ -102,12 +102,7 @@ class History:
     def read_csv(cls, path: str | os.PathLike[str]) -> History:
         """Read a history.csv. A last line without its newline (a write cut short by a killed
         run) is ignored, and so are blank lines; anything else malformed raises RacerError."""
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise RacerError(f"{path}: no such file") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise RacerError(f"{path}: cannot read a text file ({e})") from None
+        text = read_text(path, "a history file")
         lines = text.split("\n")
         if lines[-1] and len(lines) > 1:
             lines[-1] = ""  # a partial row: the run was killed while writing it

@@ -22,7 +22,7 @@ import numpy as np
 
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
-from racer.files import atomic_write
+from racer.files import atomic_write, read_npz
 from racer.metrics import History, HistoryWriter, plot_history
 
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
@@ -108,11 +108,7 @@ def save_state(path: Path, state: dict[str, np.ndarray]) -> None:
 
 
 def load_state(path: Path) -> dict[str, np.ndarray]:
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            state = {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError) as error:
-        raise RacerError(f"{path}: cannot read the saved state ({error})") from None
+    state = read_npz(path, "a saved state")
     if "index" not in state:
         raise RacerError(f"{path}: the saved state has no 'index'")
     return state

@@ -23,7 +23,14 @@ from typing import NamedTuple
 import numpy as np
 
 from racer.car import fast
-from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, OBS_SIZE, CarParams
+from racer.car.params import (
+    CAR_RADIUS,
+    CHECKPOINT_RADIUS,
+    MAX_SPEED,
+    OBS_SIZE,
+    CarParams,
+    params_array,
+)
 from racer.car.physics import move_cars
 from racer.car.sensors import read_sensors, wall_clearance
 from racer.car.wallgrid import WallGrid
@@ -57,7 +64,7 @@ class World:
         self.backend = backend
         self.n_cars = n_cars
         self.max_ticks = max_ticks
-        self.params = _params_array(params, n_cars)
+        self.params = params_array(params, n_cars)
         self._state = np.zeros((4, n_cars))
         self.x, self.y, self.angle, self.speed = self._state
         self.alive = np.ones(n_cars, dtype=bool)
@@ -73,8 +80,6 @@ class World:
             self.track = track
             self.grid = WallGrid.build(track.walls)
             self.checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
-            g = self.grid
-            self._grid_meta = np.array([g.origin_x, g.origin_y, g.cell, g.nx, g.ny], float)
         sx, sy, sa = self.track.spawn
         self._state[:] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
         self.alive[:] = True
@@ -85,7 +90,7 @@ class World:
         if self.backend == "numba":
             g = self.grid
             fast.sense(self._state, self.params, g.segments, g.cell_start, g.cell_segs,
-                       self._grid_meta, self._obs)
+                       g.meta, self._obs)
         else:
             self._obs[:, :5] = read_sensors(self.grid, self.x, self.y, self.angle)
         return self._obs.copy()
@@ -114,7 +119,7 @@ class World:
             g = self.grid
             n_alive = fast.tick(self._state, self.alive, self.score, self.params,
                                 actions, g.segments, g.cell_start,
-                                g.cell_segs, self._grid_meta, self.checkpoints, obs, gained,
+                                g.cell_segs, g.meta, self.checkpoints, obs, gained,
                                 crashed)
             if n_alive < 0:
                 _raise_bad_action(actions, -n_alive - 1)
@@ -144,20 +149,8 @@ class World:
         self.score += reached
         gained[:] = reached
         obs[live, :5] = read_sensors(self.grid, x, y, self.angle[live])
-        obs[live, 5] = self.speed[live] / self.params[2, live]
+        obs[live, 5] = self.speed[live] / self.params[MAX_SPEED, live]
         return int(self.alive.sum())
-
-
-def _params_array(params: CarParams | Sequence[CarParams] | None, n: int) -> np.ndarray:
-    """(4, N) float64: acceleration, friction, max_speed, rotation_speed per car."""
-    if params is None:
-        params = CarParams()
-    if isinstance(params, CarParams):
-        params = [params] * n
-    if len(params) != n:
-        raise ValueError(f"{len(params)} car params for {n} cars")
-    rows = [(p.acceleration, p.friction, p.max_speed, p.rotation_speed) for p in params]
-    return np.ascontiguousarray(np.array(rows, dtype=np.float64).T)
 
 
 def _raise_bad_action(actions: np.ndarray, row: int) -> None:

@@ -58,7 +58,7 @@ def test_numba_and_numpy_observations_agree_to_1e9_in_float64():
     params = np.repeat(world.params, len(x), axis=1)
     obs = np.zeros((len(x), 6), dtype=np.float64)
     g = world.grid
-    fast.sense(state, params, g.segments, g.cell_start, g.cell_segs, world._grid_meta, obs)
+    fast.sense(state, params, g.segments, g.cell_start, g.cell_segs, g.meta, obs)
     np.testing.assert_allclose(obs[:, :5], expected, rtol=0, atol=1e-9)
     assert (expected < 1).any()
 

@@ -102,3 +102,43 @@ def test_a_bad_original_save_names_the_file_and_the_fault(tmp_path, change, need
 def test_a_directory_without_a_model_is_not_a_run(tmp_path):
     with pytest.raises(ModelError, match="not a run directory"):
         model_path(tmp_path)
+
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+OLD_CAR = CarParams(acceleration=2.0, friction=0.9, max_speed=35.0, rotation_speed=3.5)
+"""The car of tests/data/model_v1.*, files written before the car was a table of names."""
+
+
+def test_a_network_file_of_version_1_loads_with_its_car_by_position():
+    networks, car = load_network(DATA / "model_v1.npz")
+    assert car == OLD_CAR and networks.shape == (6, 4, 4, 2)
+    obs = np.full((1, 6), 0.5, dtype=np.float32)
+    assert np.isfinite(networks.act(obs)).all()
+
+
+def test_a_td3_model_of_version_1_loads_with_its_car_by_position():
+    from racer.agents.td3 import load_actor
+
+    actor, car = load_actor(DATA / "model_v1.pt")
+    assert car == OLD_CAR
+
+
+def test_model_files_store_the_car_as_a_table_of_names(tmp_path):
+    import torch
+
+    from racer.agents.td3 import TD3Brain
+    from racer.config import TD3Config
+
+    networks = MLPPopulation.random(np.random.default_rng(0), 1)
+    save_network(tmp_path / "model.npz", networks, 0, OLD_CAR)
+    with np.load(tmp_path / "model.npz", allow_pickle=False) as data:
+        record = data["car"]
+    assert record.dtype.names == ("acceleration", "friction", "max_speed", "rotation_speed")
+    assert float(record["max_speed"]) == 35.0
+    assert load_network(tmp_path / "model.npz")[1] == OLD_CAR
+
+    TD3Brain(TD3Config(actor_hidden=(4,), critic_hidden=(4,)), 0, OLD_CAR).save(
+        tmp_path / "model.pt")
+    payload = torch.load(tmp_path / "model.pt", weights_only=True)
+    assert payload["car"] == {"acceleration": 2.0, "friction": 0.9, "max_speed": 35.0,
+                              "rotation_speed": 3.5}

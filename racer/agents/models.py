@@ -2,7 +2,8 @@
 
 Our network file (``model.npz``, read with ``allow_pickle=False``) holds ``format`` =
 "racer-mlp", ``version``, ``genomes (n, P)`` float64, ``shape``, ``biases``, ``hidden``,
-``car`` (acceleration, friction, max_speed, rotation_speed) and ``generation``.
+``car`` (a record with one field per car parameter, by name; files before version 2 hold
+the 4 numbers in ``racer.car.params.NAMES`` order) and ``generation``.
 
 The original game's save: ``{"settings": {"acceleration", "friction", "max_speed",
 "rotation_speed", "shape", ...}, "weights": [W1, W2, ...]}``, each W an (in, out) list of
@@ -13,18 +14,16 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size
-from racer.car.params import CarParams
+from racer.car.params import NAMES, CarParams, car_record, car_table
 from racer.errors import ConfigError, RacerError
-from racer.files import atomic_write
+from racer.files import atomic_write, read_npz, read_text, short_reason
 
-FORMAT, VERSION = "racer-mlp", 1
-CAR_KEYS = ("acceleration", "friction", "max_speed", "rotation_speed")
+FORMAT, VERSION = "racer-mlp", 2
 
 
 class ModelError(RacerError):
@@ -38,7 +37,7 @@ def save_network(path: str | os.PathLike[str], networks: MLPPopulation, generati
         "format": np.array(FORMAT), "version": np.array(VERSION),
         "genomes": networks.genomes, "shape": np.array(networks.shape, dtype=np.int64),
         "biases": np.array(networks.biases), "hidden": np.array(networks.hidden),
-        "car": np.array([getattr(params, k) for k in CAR_KEYS]),
+        "car": car_record(params),
         "generation": np.array(generation, dtype=np.int64),
     }
     atomic_write(path, lambda temp: np.savez(temp, **arrays), suffix=".npz")
@@ -49,22 +48,14 @@ def load_network(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams
     source = str(path)
     if Path(path).suffix.lower() == ".json":
         return load_original_save(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise ModelError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise ModelError(f"{source}: is a directory; a run directory holds model.npz") from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
-        raise ModelError(f"{source}: not a racer model file ({_reason(error)})") from None
+    arrays = read_npz(path, "a racer model file", ModelError)
     if str(arrays.get("format", "")) != FORMAT:
         raise ModelError(f"{source}: not a racer network file (no format '{FORMAT}')")
     try:
         shape = [int(s) for s in arrays["shape"]]
         biases, hidden = bool(arrays["biases"]), str(arrays["hidden"])
         genomes = np.asarray(arrays["genomes"], dtype=np.float64)
-        car = dict(zip(CAR_KEYS, (float(v) for v in arrays["car"]), strict=True))
+        car = car_table(arrays["car"])
     except KeyError as error:
         raise ModelError(f"{source}: key {error.args[0]!r} missing") from None
     except (TypeError, ValueError) as error:
@@ -81,14 +72,11 @@ def load_network(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams
 def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams]:
     """The original game's JSON save: one network and its car settings."""
     source = str(path)
+    text = read_text(path, "a saved network", ModelError)
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ModelError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise ModelError(f"{source}: is a directory, not a saved network") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ModelError(f"{source}: not a JSON save ({_reason(error)})") from None
+        data = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as error:
+        raise ModelError(f"{source}: not a JSON save ({short_reason(error)})") from None
     if not isinstance(data, dict) or "settings" not in data or "weights" not in data:
         raise ModelError(f"{source}: an original-game save needs keys 'settings' and 'weights'")
     settings, weights = data["settings"], data["weights"]
@@ -110,7 +98,7 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
             raise ModelError(f"{source}: weights[{layer}] must be {n_in} rows of {n_out} "
                              "finite numbers")
         parts.append(matrix.ravel())
-    car = {k: settings[k] for k in CAR_KEYS if k in settings}
+    car = {k: settings[k] for k in NAMES if k in settings}
     for key, value in car.items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ModelError(f"{source}: settings.{key} = {value!r}; allowed: a number")
@@ -140,18 +128,9 @@ def _check_network(source: str, shape: list[int], hidden: str) -> None:
 
 def _car(source: str, values: dict) -> CarParams:
     try:
-        return CarParams(**{k: float(v) for k, v in values.items()})
+        return CarParams.from_dict(values, "car")
     except ConfigError as error:
         raise ModelError(f"{source}: {error}") from None
-    except (TypeError, ValueError, OverflowError) as error:  # pragma: no cover
-        raise ModelError(f"{source}: car settings ({error})") from None
-
-
-def _reason(error: BaseException) -> str:
-    text = str(error).splitlines()[0] if str(error) else type(error).__name__
-    return text if len(text) < 120 else text[:117] + "..."
-
-
 
 
 def load_driver(path: str | os.PathLike[str], n_cars: int = 1):

@@ -15,6 +15,7 @@ throttle = (a1 + 1) / 2.
 from __future__ import annotations
 
 import copy
+import io
 import os
 from pathlib import Path
 
@@ -26,10 +27,10 @@ from racer.agents.base import Brain
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
 from racer.agents.reward import CentreLine, shaped_reward
-from racer.car.params import OBS_SIZE, CarParams
+from racer.car.params import OBS_SIZE, CarParams, car_table
 from racer.config import TD3Config
-from racer.errors import RacerError
-from racer.files import atomic_write
+from racer.errors import ConfigError, RacerError
+from racer.files import atomic_write, read_bytes, read_npz, short_reason
 
 FORMAT = "racer-td3"
 
@@ -250,8 +251,7 @@ class TD3Brain(Brain):
             "format": FORMAT, "version": 1, "algorithm": self.name,
             "actor_hidden": list(c.actor_hidden), "critic_hidden": list(c.critic_hidden),
             "twin_critics": c.twin_critics,
-            "car": [self.params.acceleration, self.params.friction, self.params.max_speed,
-                    self.params.rotation_speed],
+            "car": self.params.as_dict(),
             "episode": self.episode, "transitions": self.transitions,
             **self.learner.state_dict(),
         }
@@ -268,11 +268,12 @@ class TD3Brain(Brain):
         self.episode, self.transitions = int(payload["episode"]), int(payload["transitions"])
         memory = Path(path).with_name("memory.npz")
         if memory.is_file():
+            state = read_npz(memory, "a replay memory")
             try:
-                with np.load(memory, allow_pickle=False) as data:
-                    self.learner.memory.load_state_dict({k: data[k] for k in data.files})
-            except (OSError, ValueError, KeyError) as error:
-                raise RacerError(f"{memory}: cannot restore the replay memory ({error})") from None
+                self.learner.memory.load_state_dict(state)
+            except (ValueError, KeyError) as error:
+                raise RacerError(f"{memory}: cannot restore the replay memory "
+                                 f"({short_reason(error)})") from None
         # without the memory, learning waits for it to refill: no updates on too few
 
 
@@ -293,15 +294,12 @@ class ActorDriver(Brain):
 def load_payload(path: str | os.PathLike[str]) -> dict:
     """A model.pt of ours, loaded without pickle; RacerError naming the file otherwise."""
     source = str(path)
+    raw = read_bytes(path, "a model file")
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise RacerError(f"{source}: no such file") from None
-    except IsADirectoryError:
-        raise RacerError(f"{source}: is a directory, not a model file") from None
+        payload = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a file that is not its own
-        reason = str(error).splitlines()[0][:100] if str(error) else type(error).__name__
-        raise RacerError(f"{source}: not a racer TD3 model ({reason})") from None
+        raise RacerError(f"{source}: not a racer TD3 model ({short_reason(error, 100)})"
+                         ) from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise RacerError(f"{source}: not a racer TD3 model (no format '{FORMAT}')")
     return payload
@@ -313,8 +311,9 @@ def load_actor(path: str | os.PathLike[str]) -> tuple[nn.Module, CarParams]:
     try:
         actor = mlp([OBS_SIZE, *payload["actor_hidden"], 2], nn.Tanh)
         actor.load_state_dict(payload["actor"])
-        params = CarParams(*(float(v) for v in payload["car"]))
+        params = CarParams.from_dict(car_table(payload["car"]), f"{path}: car")
+    except ConfigError as error:
+        raise RacerError(str(error)) from None
     except (KeyError, RuntimeError, TypeError, ValueError) as error:
-        reason = str(error).splitlines()[0][:100]
-        raise RacerError(f"{path}: a damaged TD3 model ({reason})") from None
+        raise RacerError(f"{path}: a damaged TD3 model ({short_reason(error, 100)})") from None
     return actor.eval(), params

@@ -9,7 +9,17 @@ import os
 
 import numpy as np
 
-from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, MAX_RAY_LENGTH, RAY_ENDS, RAY_LENGTHS
+from racer.car.params import (
+    ACCELERATION,
+    CAR_RADIUS,
+    CHECKPOINT_RADIUS,
+    FRICTION,
+    MAX_RAY_LENGTH,
+    MAX_SPEED,
+    RAY_ENDS,
+    RAY_LENGTHS,
+    ROTATION_SPEED,
+)
 
 try:
     if os.environ.get("RACER_NO_NUMBA"):
@@ -26,11 +36,15 @@ _RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
 _MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 
 
+ORIGIN_X, ORIGIN_Y, CELL, NX, NY = range(5)
+"""Entries of the grid's numbers as the compiled tick takes them (WallGrid.meta)."""
+
+
 def _cell_range(x, y, cell_start, grid):  # pragma: no cover - runs compiled
-    """The slice of cell_segs listing the segments near (x, y)."""
-    nx, ny = int(grid[3]), int(grid[4])
-    cx = min(max(int((x - grid[0]) / grid[2]), 0), nx - 1)
-    cy = min(max(int((y - grid[1]) / grid[2]), 0), ny - 1)
+    """The slice of cell_segs listing the segments near (x, y); grid: WallGrid.meta."""
+    nx, ny = int(grid[NX]), int(grid[NY])
+    cx = min(max(int((x - grid[ORIGIN_X]) / grid[CELL]), 0), nx - 1)
+    cy = min(max(int((y - grid[ORIGIN_Y]) / grid[CELL]), 0), ny - 1)
     c = cy * nx + cx
     return cell_start[c], cell_start[c + 1]
 
@@ -85,7 +99,7 @@ def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma
         x, y = state[0, i], state[1, i]
         first, last = _cell_range(x, y, cell_start, grid)
         _scan(i, x, y, state[2, i] * _DEG, first, last, segments, cell_segs, obs, scratch)
-        obs[i, 5] = state[3, i] / params[2, i]
+        obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
 
 
 def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs, grid,
@@ -106,8 +120,9 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
             continue
         steer = min(max(actions[i, 0], -1.0), 1.0)
         throttle = min(max(actions[i, 1], 0.0), 1.0)
-        speed = min(state[3, i] + params[0, i] * throttle, params[2, i]) * params[1, i]
-        angle = (state[2, i] + params[3, i] * steer) % 360.0
+        speed = (min(state[3, i] + params[ACCELERATION, i] * throttle, params[MAX_SPEED, i])
+                 * params[FRICTION, i])
+        angle = (state[2, i] + params[ROTATION_SPEED, i] * steer) % 360.0
         rad = angle * _DEG
         x = state[0, i] + speed * math.cos(rad)
         y = state[1, i] + speed * math.sin(rad)
@@ -128,7 +143,7 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
                 score[i] += 1
                 gained[i] = 1
         state[0, i], state[1, i], state[2, i], state[3, i] = x, y, angle, speed
-        obs[i, 5] = speed / params[2, i]
+        obs[i, 5] = speed / params[MAX_SPEED, i]
     return n_alive
 
 

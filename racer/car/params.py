@@ -6,7 +6,8 @@ Units: px, ticks (1 tick = 0.025 s), degrees counter-clockwise from +x, y up.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Mapping, Sequence
+from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
@@ -29,6 +30,10 @@ MAX_RAY_LENGTH = float(RAY_LENGTHS.max())
 N_RAYS = len(RAY_ENDS)
 OBS_SIZE = N_RAYS + 1
 """Observation: the 5 readings in [0, 1] and speed / max_speed."""
+
+ACCELERATION, FRICTION, MAX_SPEED, ROTATION_SPEED = range(4)
+"""Rows of the (4, N) parameter array that the ticks read (``params[MAX_SPEED, i]``), in the
+order of CarParams' fields: one definition for the numba tick, the numpy tick and files."""
 
 
 @dataclass(frozen=True)
@@ -69,15 +74,56 @@ class CarParams:
         return min(self.friction * self.acceleration / (1 - self.friction),
                    self.max_speed * self.friction)
 
+    def as_array(self) -> np.ndarray:
+        """(4,) float64 in the rows' order: ACCELERATION, FRICTION, MAX_SPEED, ROTATION_SPEED."""
+        return np.array(astuple(self), dtype=np.float64)
+
     def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+        """The car as a table of names, as model files store it."""
+        return {name: float(value) for name, value in zip(NAMES, astuple(self), strict=True)}
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "car") -> CarParams:
-        allowed = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - allowed)
+    def from_dict(cls, data: Mapping[str, object], source: str = "car") -> CarParams:
+        """The car of a table of names (missing names take the paper's values); ConfigError
+        naming source and key for an unknown name or a value out of range."""
+        unknown = sorted(set(data) - set(NAMES))
         if unknown:
             raise ConfigError(
-                f"{source}: unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}"
+                f"{source}: unknown key {unknown[0]!r}; allowed: {', '.join(NAMES)}"
             )
-        return cls(**{k: float(v) if isinstance(v, int) else v for k, v in data.items()})
+        return cls(**{k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                      for k, v in data.items()})
+
+
+NAMES: tuple[str, ...] = tuple(f.name for f in fields(CarParams))
+"""The parameters' names, in the rows' order."""
+
+
+def params_array(params: CarParams | Sequence[CarParams] | None, n: int) -> np.ndarray:
+    """(4, N) float64 C-contiguous: one column of the parameters per car (rows as NAMES)."""
+    if params is None:
+        params = CarParams()
+    if isinstance(params, CarParams):
+        return np.ascontiguousarray(np.repeat(params.as_array()[:, None], n, axis=1))
+    if len(params) != n:
+        raise ValueError(f"{len(params)} car params for {n} cars")
+    return np.ascontiguousarray(np.array([p.as_array() for p in params]).T)
+
+
+def car_table(stored: object) -> dict[str, object]:
+    """The car of a model file as a table of names: a mapping (model.pt), a numpy record
+    with one field per name (model.npz), or, in files written before the table, the 4
+    numbers in NAMES order. ValueError for anything else."""
+    if isinstance(stored, Mapping):
+        return dict(stored)
+    if isinstance(stored, np.ndarray) and stored.dtype.names is not None:
+        return {name: float(stored[name]) for name in stored.dtype.names}
+    values = list(np.asarray(stored, dtype=np.float64).ravel())
+    if len(values) != len(NAMES):
+        raise ValueError(f"{len(values)} car numbers; expected {len(NAMES)}: {', '.join(NAMES)}")
+    return dict(zip(NAMES, values, strict=True))
+
+
+def car_record(params: CarParams) -> np.ndarray:
+    """The car as a numpy record, one float64 field per name, for .npz files."""
+    return np.array(astuple(params), dtype=[(name, np.float64) for name in NAMES])

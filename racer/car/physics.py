@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from racer.car.params import ACCELERATION, FRICTION, MAX_SPEED, ROTATION_SPEED
+
 DEG = math.pi / 180.0
 
 
@@ -22,9 +24,10 @@ def move_cars(x: np.ndarray, y: np.ndarray, angle: np.ndarray, speed: np.ndarray
 
     x, y (N,) px; angle (N,) degrees; speed (N,) px/tick; alive (N,) bool;
     steer (N,) in [-1, 1]; throttle (N,) in [0, 1];
-    params (4, N): acceleration, friction, max_speed, rotation_speed per car.
+    params (4, N): rows ACCELERATION, FRICTION, MAX_SPEED, ROTATION_SPEED (car/params.py).
     """
-    acceleration, friction, max_speed, rotation = params
+    acceleration, friction = params[ACCELERATION], params[FRICTION]
+    max_speed, rotation = params[MAX_SPEED], params[ROTATION_SPEED]
     new_speed = np.minimum(speed + acceleration * throttle, max_speed) * friction
     new_angle = (angle + rotation * steer) % 360.0
     rad = new_angle * DEG

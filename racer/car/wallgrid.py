@@ -65,6 +65,15 @@ class WallGrid:
                    float(cell), int(nx), int(ny))
 
     @functools.cached_property
+    def meta(self) -> np.ndarray:
+        """(5,) float64: origin x, origin y, cell size, nx, ny, indexed by fast.ORIGIN_X ..
+        fast.NY (the compiled tick's layout)."""
+        meta = np.empty(5)
+        meta[[fast.ORIGIN_X, fast.ORIGIN_Y, fast.CELL, fast.NX, fast.NY]] = (
+            self.origin_x, self.origin_y, self.cell, self.nx, self.ny)
+        return meta
+
+    @functools.cached_property
     def padded(self) -> np.ndarray:
         """(C, S) int64: each cell's list padded with the far segment's index, for numpy."""
         counts = np.diff(self.cell_start)
