@@ -17,6 +17,7 @@ from typing import Any
 from racer.car.params import CarParams
 from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
+from racer.reward import REWARDS
 
 AGENTS = ("ea", "td3", "ddpg")
 
@@ -131,15 +132,13 @@ class TD3Config:
     updates_per_tick: float = 1.0
     """Gradient updates per tick of the world (all cars' transitions together)."""
     reward: str = "progress"
-    """Reward that drives learning: paper, progress or checkpoints (agents/reward.py)."""
+    """Reward that drives learning: paper, progress or checkpoints (racer/reward.py)."""
     crash_penalty: float = 5.0
     """Subtracted on a crash by the progress and checkpoints rewards."""
     save_memory: bool = False
     """Also save the replay memory with the model (memory.npz), for an exact resume."""
 
     def check(self, source: str) -> None:
-        from racer.agents.reward import REWARDS
-
         def whole(key: str, low: int) -> None:
             _require(source, f"td3.{key}", getattr(self, key) >= low, f"a whole number >= {low}")
 

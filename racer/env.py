@@ -27,9 +27,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from racer.agents.reward import REWARDS, CentreLine, shaped_reward
 from racer.car.params import OBS_SIZE, CarParams
 from racer.errors import ActionError, ConfigError
+from racer.reward import REWARDS, Reward
 from racer.track import Track, generate_track
 from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, World
 
@@ -55,16 +55,12 @@ class _Race:
 
     def __init__(self, reward: str, track: Track | None, max_ticks: int, car: CarParams,
                  crash_penalty: float) -> None:
-        self.reward = reward
+        self.reward = Reward(reward, crash_penalty, car.top_speed)
         self.fixed_track = track
         self.max_ticks = max_ticks
         self.car = car
-        self.crash_penalty = crash_penalty
         self.world: World | None = None
         self._track_seed: int | None = None  # the seed of the generated track in the world
-        self._line: CentreLine | None = None
-        self._line_track: Track | None = None
-        self._position = np.zeros(1)
 
     @property
     def track(self) -> Track | None:
@@ -87,10 +83,7 @@ class _Race:
             obs = self.world.observe()
         else:
             obs = self.world.reset(None if track is self.world.track else track)
-        if self.reward == "progress":
-            if self._line_track is not track:
-                self._line, self._line_track = CentreLine(track.centerline), track
-            self._position = self._line.position(self.world.x, self.world.y)
+        self.reward.start(self.world)
         info = {"track_seed": self._track_seed if self.fixed_track is None else track.seed,
                 "score": 0}
         return obs[0], info
@@ -101,13 +94,7 @@ class _Race:
         if world is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
         result = world.step(np.asarray(action, dtype=np.float64).reshape(1, -1))
-        progress = None
-        if self._line is not None:
-            position = self._line.position(world.x, world.y)
-            progress = self._line.gained(self._position, position)
-            self._position = position
-        reward = shaped_reward(self.reward, result.obs, progress, result.gained, result.crashed,
-                               self.crash_penalty, self.car.top_speed)
+        reward = self.reward.step(world, result)
         terminated = bool(result.crashed[0])
         truncated = world.tick >= self.max_ticks and not terminated
         info = {"score": int(world.score[0]), "gained": int(result.gained[0]),
@@ -177,7 +164,7 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    Chosen by ``reward`` (see :mod:`racer.agents.reward`), per step:
+    Chosen by ``reward`` (see :mod:`racer.reward`), per step:
 
     - ``"checkpoints"`` (default): 1 for each checkpoint reached this tick (40 to 50 a lap
       on a generated track), so an episode's rewards sum to its final score; minus

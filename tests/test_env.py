@@ -18,10 +18,10 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
 from racer.agents.pursuit import PursuitDriver
-from racer.agents.reward import SPEED_BONUS
 from racer.car.params import CarParams
 from racer.env import ENV_ID, RaceEnv, RaceVectorEnv
 from racer.errors import ActionError, ConfigError
+from racer.reward import SPEED_BONUS
 from racer.track import generate_track
 
 STRAIGHT = np.array([0.0, 0.0], dtype=np.float32)

@@ -8,10 +8,10 @@ import pytest
 import torch
 
 from racer.agents.noise import GaussianNoise, OUNoise
-from racer.agents.reward import CentreLine, paper_reward, shaped_reward
 from racer.agents.td3 import TD3, ActorDriver, TD3Brain, load_actor, to_car_actions
 from racer.config import TD3Config
 from racer.errors import RacerError
+from racer.reward import CentreLine, paper_reward, shaped_reward
 
 SMALL = replace(TD3Config(), batch_size=8, memory=1000, learning_starts=8, warmup=0)
 

@@ -26,11 +26,11 @@ from torch import nn
 from racer.agents.base import Brain
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
-from racer.agents.reward import CentreLine, shaped_reward
 from racer.car.params import OBS_SIZE, CarParams, car_table
 from racer.config import TD3Config
 from racer.errors import ConfigError, RacerError
 from racer.files import atomic_write, read_bytes, read_npz, short_reason
+from racer.reward import Reward
 
 FORMAT = "racer-td3"
 
@@ -195,17 +195,13 @@ class TD3Brain(Brain):
         self.transitions = 0
         self.episode = 0
         self._update_credit = 0.0
-        self._line: CentreLine | None = None
-        self._position: np.ndarray | None = None
+        self.reward = Reward(config.reward, config.crash_penalty, self.params.top_speed)
         self._last: np.ndarray | None = None
 
     def start(self, world) -> None:
         self.world = world
         self.noise.reset()
-        if self.config.reward == "progress":
-            if self._line is None or self._line_track is not world.track:
-                self._line, self._line_track = CentreLine(world.track.centerline), world.track
-            self._position = self._line.position(world.x, world.y)
+        self.reward.start(world)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.transitions < self.config.warmup:
@@ -217,14 +213,7 @@ class TD3Brain(Brain):
 
     def observe(self, obs: np.ndarray, actions: np.ndarray, result) -> None:
         live = result.crashed | self.world.alive  # the cars that moved this tick
-        progress = None
-        if self._line is not None:
-            position = self._line.position(self.world.x, self.world.y)
-            progress = self._line.gained(self._position, position)
-            self._position = position
-        reward = shaped_reward(self.config.reward, result.obs, progress, result.gained,
-                               result.crashed, self.config.crash_penalty,
-                               self.params.top_speed)
+        reward = self.reward.step(self.world, result)
         if live.any():
             self.learner.memory.add(obs[live], self._last[live].astype(np.float32),
                                     reward[live], result.obs[live],

@@ -1,5 +1,6 @@
-"""Rewards for reinforcement learning, per car and tick. They drive learning only: every
-record and evaluation counts checkpoints, as the paper does.
+"""Rewards for reinforcement learning, per car and tick: a property of the task, shared by
+the gymnasium environment and TD3. They drive learning only: every record and evaluation
+counts checkpoints, as the paper does.
 
 - "paper": the paper's shaped reward. +5 when every sensor reads above 0.4 and the car
   moves at a useful speed, else -0.5; plus a speed bonus of 0.1, 0.5, 1 or 2 as the
@@ -66,3 +67,37 @@ def shaped_reward(kind: str, next_obs: np.ndarray, progress_px: np.ndarray | Non
     else:
         reward = gained - crash_penalty * crashed
     return reward.astype(np.float32)
+
+
+class Reward:
+    """One reward kind for the cars of a world, tick after tick: the single place that keeps
+    the centre-line bookkeeping of "progress" (the env and TD3 both use this).
+
+    ``start(world)`` after each reset (a new track builds its centre line once);
+    ``step(world, result)`` after each tick: (N,) float32 rewards."""
+
+    def __init__(self, kind: str, crash_penalty: float, top_speed: float = 19.0) -> None:
+        if kind not in REWARDS:
+            raise ValueError(f"reward {kind!r}; allowed: {', '.join(REWARDS)}")
+        self.kind = kind
+        self.crash_penalty = crash_penalty
+        self.top_speed = top_speed
+        self._line: CentreLine | None = None
+        self._line_track = None
+        self._position: np.ndarray | None = None
+
+    def start(self, world) -> None:
+        if self.kind != "progress":
+            return
+        if self._line_track is not world.track:
+            self._line, self._line_track = CentreLine(world.track.centerline), world.track
+        self._position = self._line.position(world.x, world.y)
+
+    def step(self, world, result) -> np.ndarray:
+        progress = None
+        if self.kind == "progress":
+            position = self._line.position(world.x, world.y)
+            progress = self._line.gained(self._position, position)
+            self._position = position
+        return shaped_reward(self.kind, result.obs, progress, result.gained, result.crashed,
+                             self.crash_penalty, self.top_speed)
