@@ -18,7 +18,7 @@ from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 
 import racer.env  # noqa: F401  (registers racer/Race-v0)
 from racer.agents.base import Brain
-from racer.evaluate import evaluate, evaluation_tracks
+from racer.training.evaluate import evaluate, evaluation_tracks
 
 
 class SB3Driver(Brain):

@@ -111,9 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _train(args: argparse.Namespace) -> int:
     from racer.config import load_config
-    from racer.runs import RunDir, default_run_dir
     from racer.track import Track
     from racer.training import COLUMNS, Session
+    from racer.training.rundir import RunDir, default_run_dir
 
     for name in ("generations", "episodes", "cars"):
         if getattr(args, name) is not None:
@@ -230,8 +230,8 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
 def _eval(args: argparse.Namespace) -> int:
     from racer.agents.driver import PursuitBrain
     from racer.agents.models import load_driver
-    from racer.evaluate import evaluate, evaluation_tracks
     from racer.track import Track
+    from racer.training.evaluate import evaluate, evaluation_tracks
 
     if (args.model is None) == (args.agent is None):
         raise RacerError("eval takes a MODEL or --agent pursuit, one of the two")
@@ -255,7 +255,7 @@ def _eval(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from racer.metrics import History, plot_history
+    from racer.training.history import History, plot_history
 
     run_dir = Path(args.run_dir)
     if not run_dir.is_dir():
@@ -304,7 +304,7 @@ def _play(args: argparse.Namespace) -> int:
     if speed != "max" and speed.is_integer():
         speed = int(speed)
     if not args.headless and not display_available():
-        from racer.demo import headless_demo
+        from racer.training.demo import headless_demo
 
         print("racer: no display here (DISPLAY is not set), so no window: running the "
               "headless training demo instead. For a picture: racer play --headless "

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from racer.cli import main
-from racer.metrics import History
+from racer.training.history import History
 
 
 def racer(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:

@@ -29,10 +29,10 @@ from racer.agents.models import load_driver
 from racer.agents.td3 import TD3Brain
 from racer.config import Config, write_config
 from racer.errors import RacerError
-from racer.metrics import HistoryWriter, plot_history
-from racer.runs import brain_model_name
 from racer.track import Track, generate_track
 from racer.training import Session
+from racer.training.history import HistoryWriter, plot_history
+from racer.training.rundir import brain_model_name
 from racer.ui.camera import Camera
 from racer.ui.hud import Hud, Overlay
 from racer.ui.menu import Menu

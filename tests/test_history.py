@@ -1,4 +1,4 @@
-"""Tests for racer.metrics: History, history.csv reading and writing, moving averages, figures."""
+"""racer.training.history: History, history.csv read and written, moving averages, figures."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from racer.errors import RacerError
-from racer.metrics import History, HistoryWriter, moving_average, plot_history
+from racer.training.history import History, HistoryWriter, moving_average, plot_history
 
 EA = ("index", "max", "mean", "alive", "wall_s", "car_steps", "track_seed")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

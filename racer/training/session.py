@@ -16,8 +16,8 @@ from collections.abc import Callable
 import numpy as np
 
 from racer.agents.base import Brain
-from racer.metrics import History
 from racer.track import Track, generate_track
+from racer.training.history import History
 from racer.world import EPISODE_TICKS, World
 
 TRAIN_SEED_BASE = 2**30

@@ -8,7 +8,7 @@ import numpy as np
 
 from racer.agents.base import Brain
 from racer.track import Track, generate_track
-from racer.training import TRAIN_SEED_BASE
+from racer.training.session import TRAIN_SEED_BASE
 from racer.world import EPISODE_TICKS, World
 
 

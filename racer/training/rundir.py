@@ -23,7 +23,7 @@ import numpy as np
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
 from racer.files import atomic_write, read_npz
-from racer.metrics import History, HistoryWriter, plot_history
+from racer.training.history import History, HistoryWriter, plot_history
 
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
 

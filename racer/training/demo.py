@@ -11,9 +11,9 @@ import time
 from racer.agents.driver import NetworkDriver, PursuitBrain
 from racer.agents.evolution import Evolution
 from racer.config import Config
-from racer.evaluate import evaluate, evaluation_tracks
 from racer.track import Track
-from racer.training import Session
+from racer.training.evaluate import evaluate, evaluation_tracks
+from racer.training.session import Session
 
 
 def headless_demo(seed: int = 0, generations: int = 10, track: Track | None = None) -> str:
