@@ -381,18 +381,50 @@ def test_spawn_near_a_wall_is_an_error(tmp_path):
         Track.load(path)
 
 
-def test_non_finite_and_too_small_tracks_are_errors():
+def test_constructor_rejects_non_finite_and_too_small_tracks():
     track = generate_track(7)
     left = np.array(track.left)
     left[3, 0] = np.nan
-    with pytest.raises(TrackError, match="src: left wall holds a non-finite"):
-        Track(left, track.right, track.gates).validate("src")
-    with pytest.raises(TrackError, match="at least 3"):
-        Track(track.left[:2], track.right[:2], track.gates).validate()
-    with pytest.raises(TrackError, match="at least 2 gates"):
-        Track(track.left, track.right, track.gates[:1]).validate()
-    with pytest.raises(TrackError, match="shape"):
-        Track(track.left, track.right[:-1], track.gates).validate()
+    with pytest.raises(TrackError, match="^src: left wall holds a non-finite"):
+        Track(left, track.right, track.gates, source="src")
+    with pytest.raises(TrackError, match="^track: the road needs at least 3 cross-sections"):
+        Track(track.left[:2], track.right[:2], track.gates)
+    with pytest.raises(TrackError, match="^track: the track needs at least 2 gates, got 1"):
+        Track(track.left, track.right, track.gates[:1])
+    with pytest.raises(TrackError, match="^track: the track needs at least 2 gates, got 0"):
+        Track(track.left, track.right, track.gates[:0])
+    with pytest.raises(TrackError, match="right wall must have the left wall's shape"):
+        Track(track.left, track.right[:-1], track.gates)
+    with pytest.raises(TrackError, match=r"left wall must have shape \(P, 2\)"):
+        Track(track.left.ravel(), track.right.ravel(), track.gates)
+    with pytest.raises(TrackError, match=r"gates must have shape \(K, 2, 2\)"):
+        Track(track.left, track.right, track.checkpoints)
+    with pytest.raises(TrackError, match="gates must be an array of numbers"):
+        Track(track.left, track.right, [[[0, 0], [1, 1]], [[0, 0]]])
+    for spawn in ((1.0, 2.0), (1.0, math.inf, 0.0), "abc", ("x", 0.0, 0.0)):
+        with pytest.raises(TrackError, match="^track: spawn must be 3 finite numbers"):
+            Track(track.left, track.right, track.gates, spawn)
+
+
+def test_a_bad_file_names_the_file_in_constructor_errors(tmp_path):
+    data = track_dict()
+    data["left"] = data["left"][:-1]
+    path = write_json(tmp_path / "short.json", data)
+    with pytest.raises(TrackError, match=r"short\.json: right wall must have the left wall's"):
+        Track.load(path)
+    data = track_dict()
+    data["spawn"] = [0.0, float("nan"), 0.0]  # json.dumps writes NaN, json.loads reads it
+    path = write_json(tmp_path / "nan.json", data)
+    with pytest.raises(TrackError, match=r"nan\.json: spawn must be 3 finite numbers"):
+        Track.load(path)
+
+
+def test_header_is_only_allowed_on_the_first_row(tmp_path):
+    path = write_csv(tmp_path / "two.csv", rectangle_gates())
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join([lines[0], "x,y,x,y", *lines[1:]]))
+    with pytest.raises(TrackError, match=r"two\.csv: row 2: 'x' is not a number"):
+        Track.from_gates_csv(path)
 
 
 # ----------------------------------------------------------------- CSV files

@@ -43,21 +43,6 @@ def canonical_loop(cells: Sequence[Cell]) -> Loop:
     return tuple((int(c), int(r)) for c, r in fwd)
 
 
-def is_simple_cycle(cells: Sequence[Cell]) -> bool:
-    """True when ``cells`` (at least 4) are distinct grid cells, each one a neighbour of the
-    next and the last a neighbour of the first."""
-    seq = [tuple(c) for c in cells]
-    if len(seq) < 4 or len(set(seq)) != len(seq):
-        return False
-    for c in seq:
-        if not (0 <= c[0] < COLS and 0 <= c[1] < ROWS):
-            return False
-    for a, b in zip(seq, seq[1:] + seq[:1], strict=True):
-        if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1:
-            return False
-    return True
-
-
 @cache
 def _all_cycles() -> tuple[Loop, ...]:
     """Every simple cycle of the grid (4 cells or more), canonical, sorted by (length, cells)."""
