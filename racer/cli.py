@@ -28,21 +28,24 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from racer.agents import registry
+
     parser = argparse.ArgumentParser(
         prog="racer",
         description="Cars learn to race on random tile tracks. With no command: play.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    play = sub.add_parser("play", help="open the window: pick a mode, watch cars learn",
-                          description="Open the window. Without --agent or --load it starts "
-                          "at the mode picker. F1 in the window lists the keys.")
-    play.add_argument("--agent", choices=["ea", "td3", "ddpg", "human", "pursuit"],
-                      help="start this mode at once: ea (evolution), td3, ddpg, human (drive "
-                      "yourself), pursuit (the scripted driver)")
+    play = sub.add_parser("play", help="open the window: pick a brain, watch cars learn",
+                          description="Open the window. Without --brain or --load it starts "
+                          "at the picker. F1 in the window lists the keys.")
+    _brain_argument(play, registry.BRAINS, "start this brain at once (--agent is the old name): "
+                    + ", ".join(f"{k.name} ({k.title})" for k in registry.BRAINS))
     play.add_argument("--load", metavar="PATH",
                       help="watch this model: a run directory, model.npz or original save")
-    play.add_argument("--seed", type=int, default=0, help="run and track seed (default 0)")
+    play.add_argument("--config", metavar="TOML",
+                      help="settings, as racer train takes them (default: the built-in ones)")
+    play.add_argument("--seed", type=int, help="run and track seed (default: the config's, 0)")
     play.add_argument("--speed", default="1", choices=["0.5", "1", "2", "4", "8", "16", "32",
                                                        "64", "max"],
                       help="simulation speed (default 1); [ and ] change it in the window")
@@ -59,8 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     train = sub.add_parser("train", help="train a brain headless, recording a run directory",
                            description="Train headless. Ctrl+C stops after the current "
                            "generation with everything saved; --resume DIR continues it.")
-    train.add_argument("--agent", choices=["ea", "td3", "ddpg"],
-                       help="the brain (default: the config's, else ea)")
+    _brain_argument(train, [k for k in registry.BRAINS if k.trains],
+                    "the brain that learns (default: the config's, else ea; --agent is the "
+                    "old name)")
     train.add_argument("--config", metavar="TOML",
                        help="settings (default: configs/ea.toml's, built in)")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
@@ -81,7 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
                               "(checkpoints), lap_share, crash_share, tracks.")
     evaluate.add_argument("model", nargs="?", metavar="MODEL",
                           help="a run directory, a model.npz, or an original-game JSON save")
-    evaluate.add_argument("--agent", choices=["pursuit"], help="the scripted pursuit driver")
+    _brain_argument(evaluate, [k for k in registry.BRAINS if not k.trains and k.name != "watch"
+                               and k.name != "human"],
+                    "a brain that needs no model: pursuit, the scripted driver")
     evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
     evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
     evaluate.add_argument("--track", metavar="FILE", help="one track JSON or gates CSV instead")
@@ -109,7 +115,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
+    """--brain NAME (and its old name --agent), its choices from the registry."""
+    parser.add_argument("--brain", "--agent", dest="brain", metavar="NAME",
+                        choices=[k.name for k in kinds], help=help)
+
+
 def _train(args: argparse.Namespace) -> int:
+    from racer.agents import registry
     from racer.config import load_config
     from racer.track import Track
     from racer.training import COLUMNS, Session
@@ -122,64 +135,41 @@ def _train(args: argparse.Namespace) -> int:
         raise RacerError(f"--seed {args.seed}: must be a whole number in [0, 2**31)")
     if args.resume:
         if (args.config or args.seed is not None or args.cars or args.out or args.force
-                or args.track):
-            raise RacerError("--resume takes the run's own settings: drop --config, --seed, "
-                             "--cars, --track, --out and --force (--generations or "
+                or args.track or args.brain):
+            raise RacerError("--resume takes the run's own settings: drop --config, --brain, "
+                             "--seed, --cars, --track, --out and --force (--generations or "
                              "--episodes sets the total)")
         run_dir, history, state = RunDir.resume(args.resume)
         config = run_dir.config.with_overrides("run", generations=args.generations,
                                                episodes=args.episodes)
-        brain = _make_brain(config, state, run_dir.path)
-        track = Track.from_file(config.run.track) if config.run.track else None
+        brain = registry.resume(config, state, run_dir.path)
     else:
+        source = args.config or "command line"
         config = load_config(args.config)
-        config = config.with_overrides("run", agent=args.agent, seed=args.seed,
+        config = config.with_overrides("run", brain=args.brain, seed=args.seed,
                                        generations=args.generations, episodes=args.episodes,
                                        track=args.track)
-        section = "evolution" if config.run.agent == "ea" else "td3"
-        config = config.with_overrides(section, **{"population" if section == "evolution"
-                                                   else "cars": args.cars})
-        config.check(args.config or "command line")
-        track = Track.from_file(config.run.track) if config.run.track else None
-        brain = _make_brain(config, None, None)
-        out = args.out or default_run_dir(config.run.agent, config.run.seed)
+        kind = registry.trainer(config, source)
+        if args.cars is not None:
+            if kind.cars is None:
+                raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
+            table, key = kind.cars
+            config = config.with_overrides(table, **{key: args.cars})
+        config.check(source)
+        brain = registry.build(config)
+        out = args.out or default_run_dir(kind.name, config.run.seed)
         run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=args.force)
         run_dir.save_state(brain.state())  # resumable from the very start
         history = None
-    start = int(brain.state()["index"])
+    kind = registry.kind(config.run.brain)
+    track = Track.from_file(config.run.track) if config.run.track else None
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
-                      start_index=start, history=history)
-    total = config.run.generations if config.run.agent == "ea" else config.run.episodes
-    return _train_loop(session, run_dir, total, args.quiet)
+                      start_index=int(brain.state()["index"]), history=history)
+    return _train_loop(session, run_dir, getattr(config.run, kind.runs_key), kind.unit,
+                       args.quiet)
 
 
-def _make_brain(config, state, run_path):
-    """The brain a run config names; from its saved state when resuming."""
-    import torch
-
-    torch.set_num_threads(1)  # small networks: threads cost more than they bring
-    if config.run.agent == "ea":
-        from racer.agents.evolution import Evolution
-
-        if state is None:
-            return Evolution(config.evolution, config.run.seed, config.car)
-        try:
-            return Evolution.from_state(config.evolution, config.run.seed, config.car, state)
-        except ValueError as error:
-            raise RacerError(f"{run_path}: {error}") from None
-    from racer.agents.td3 import TD3Brain
-
-    td3 = config.td3.as_ddpg() if config.run.agent == "ddpg" else config.td3
-    brain = TD3Brain(td3, config.run.seed, config.car, name=config.run.agent)
-    if state is not None:
-        model = run_path / "model.pt"
-        if model.is_file():
-            brain.restore(model)
-        brain.episode = int(state["index"])
-    return brain
-
-
-def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
+def _train_loop(session, run_dir, total: int, unit: str, quiet: bool) -> int:
     import signal
 
     from tqdm import tqdm
@@ -190,20 +180,20 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
         if stop["asked"]:
             raise KeyboardInterrupt
         stop["asked"] = True
-        print("\nracer: stopping after this generation (Ctrl+C again to stop now)",
+        print(f"\nracer: stopping after this {unit} (Ctrl+C again to stop now)",
               file=sys.stderr)
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
     left = max(0, total - session.index)
-    unit = "gen" if session.brain.name == "ea" else "ep"
-    bar = tqdm(total=total, initial=session.index, disable=quiet, unit=unit,
+    bar = tqdm(total=total, initial=session.index, disable=quiet, unit=f" {unit}s",
                dynamic_ncols=True, file=sys.stderr)
-    best = max((r["max"] for r in session.history.rows), default=0)
+    column = session.brain.best_column
+    best = max((r[column] for r in session.history.rows), default=0)
 
     def on_row(row: dict) -> None:
         nonlocal best
-        best = max(best, row["max"])
-        run_dir.record(row, session.brain, session.brain.state())
+        best = max(best, row[column])
+        run_dir.record(row, session.brain)
         if row["index"] % 25 == 24:
             run_dir.plot(session.history)
         bar.set_postfix_str(f"best {best}, max {row['max']}, mean {row['mean']:.1f}, "
@@ -219,22 +209,21 @@ def _train_loop(session, run_dir, total: int, quiet: bool) -> int:
         if len(session.history):
             run_dir.plot(session.history)
     rows = session.history.rows
-    what = "generations" if session.brain.name == "ea" else "episodes"
-    summary = (f"{run_dir.path}: {len(rows)} {what}, best {best}, "
+    summary = (f"{run_dir.path}: {len(rows)} {unit}s, best {best}, "
                f"last max {rows[-1]['max']} mean {rows[-1]['mean']:.1f}" if rows else
-               f"{run_dir.path}: no generation finished")
+               f"{run_dir.path}: no {unit} finished")
     print(summary)
     return 0
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from racer.agents.driver import PursuitBrain
-    from racer.agents.models import load_driver
+    from racer.agents import registry
+    from racer.config import Config
     from racer.track import Track
     from racer.training.evaluate import evaluate, evaluation_tracks
 
-    if (args.model is None) == (args.agent is None):
-        raise RacerError("eval takes a MODEL or --agent pursuit, one of the two")
+    if (args.model is None) == (args.brain is None):
+        raise RacerError("eval takes a MODEL or --brain pursuit, one of the two")
     _positive(args.tracks, "tracks")
     if args.track:
         tracks = [Track.from_file(args.track)]
@@ -243,7 +232,10 @@ def _eval(args: argparse.Namespace) -> int:
             raise RacerError("--seed and --tracks: seeds must lie in [0, 2**30), below the "
                              "training seeds")
         tracks = evaluation_tracks(args.tracks, args.seed)
-    brain = PursuitBrain(1) if args.agent == "pursuit" else load_driver(args.model)
+    if args.model is None:
+        brain = registry.build(Config(), name=args.brain)
+    else:
+        brain = registry.load_brain(args.model)
     result = evaluate(brain, tracks)
     if args.json:
         print(json.dumps(result))
@@ -294,12 +286,15 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _play(args: argparse.Namespace) -> int:
+    from racer.config import load_config
     from racer.track import Track
     from racer.ui.launch import display_available, launch
 
     _positive(args.ticks, "ticks")
-    track = Track.from_file(args.track) if args.track else None
-    mode = "watch" if args.load else args.agent
+    config = load_config(args.config).with_overrides("run", seed=args.seed, track=args.track)
+    config.check(args.config or "command line")
+    track = Track.from_file(config.run.track) if config.run.track else None
+    brain = "watch" if args.load else args.brain
     speed = args.speed if args.speed == "max" else float(args.speed)
     if speed != "max" and speed.is_integer():
         speed = int(speed)
@@ -308,10 +303,10 @@ def _play(args: argparse.Namespace) -> int:
 
         print("racer: no display here (DISPLAY is not set), so no window: running the "
               "headless training demo instead. For a picture: racer play --headless "
-              "--agent ea --screenshot race.png", file=sys.stderr)
-        print(headless_demo(seed=args.seed, track=track))
+              "--brain ea --screenshot race.png", file=sys.stderr)
+        print(headless_demo(seed=config.run.seed, track=track))
         return 0
-    result = launch(mode=mode, load=args.load, seed=args.seed, speed=speed, track=track,
+    result = launch(brain=brain, load=args.load, config=config, speed=speed, track=track,
                     headless=args.headless, ticks=args.ticks, screenshot=args.screenshot,
                     debug=args.debug)
     if result is not None:

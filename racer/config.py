@@ -19,8 +19,6 @@ from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
 from racer.reward import REWARDS
 
-AGENTS = ("ea", "td3", "ddpg")
-
 
 @dataclass(frozen=True)
 class EvolutionConfig:
@@ -172,8 +170,9 @@ class TD3Config:
 class RunConfig:
     """One training run: which brain, how long, from which seed."""
 
-    agent: str = "ea"
-    """The brain that learns: ea, td3 or ddpg."""
+    brain: str = "ea"
+    """The brain that learns: a name from agents/registry.py (ea, td3, ddpg). Files written
+    before the name settled call this key ``agent``; it still reads."""
     seed: int = 0
     """Seeds every track, network and mutation of the run: the same seed, the same run."""
     generations: int = 1000
@@ -200,7 +199,7 @@ class Config:
 
     def check(self, source: str = "config") -> Config:
         r = self.run
-        _require(source, "run.agent", r.agent in AGENTS, ", ".join(AGENTS))
+        _require(source, "run.brain", bool(r.brain), "a brain's name (racer train --help)")
         _require(source, "run.seed", 0 <= r.seed < 2**31, "a whole number in [0, 2**31)")
         _require(source, "run.generations", r.generations >= 1, "a whole number >= 1")
         _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")
@@ -242,8 +241,19 @@ def config_from_dict(data: dict, source: str = "config") -> Config:
         table = data.get(name, {})
         if not isinstance(table, dict):
             raise ConfigError(f"{source}: {name} must be a table [{name}]")
+        if name == "run":
+            table = _renamed(table, source, old="agent", new="brain")
         built[name] = _section(f.default_factory, table, source, name)
     return Config(**built).check(source)
+
+
+def _renamed(table: dict, source: str, old: str, new: str) -> dict:
+    """The [run] table with a key's old name read as its new one (files of older runs)."""
+    if old not in table:
+        return table
+    if new in table:
+        raise ConfigError(f"{source}: run.{old} and run.{new} are one setting; keep run.{new}")
+    return {(new if k == old else k): v for k, v in table.items()}
 
 
 def _section(cls: type, table: dict, source: str, name: str) -> Any:

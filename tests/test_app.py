@@ -9,8 +9,9 @@ pyglet.options["headless"] = True
 
 from pyglet.window import key  # noqa: E402
 
+from racer.agents import registry  # noqa: E402
 from racer.agents.models import load_network  # noqa: E402
-from racer.ui.app import KEYMAP, MODES, App, AppOptions, help_text  # noqa: E402
+from racer.ui.app import KEYMAP, App, AppOptions, help_text  # noqa: E402
 from racer.ui.render import ASPHALT, GRASS  # noqa: E402
 
 
@@ -21,7 +22,7 @@ def make_app(tmp_path, **options) -> App:
 
 @pytest.fixture
 def app(tmp_path):
-    window = make_app(tmp_path, mode="ea")
+    window = make_app(tmp_path, brain="ea")
     yield window
     window.close()
 
@@ -53,7 +54,7 @@ def share_near(image: np.ndarray, colour, tolerance: int = 30) -> float:
 
 @pytest.mark.parametrize("mode", ["ea", "td3", "ddpg", "human", "pursuit"])
 def test_the_app_starts_in_every_mode_and_shows_the_track(tmp_path, mode):
-    window = make_app(tmp_path, mode=mode)
+    window = make_app(tmp_path, brain=mode)
     window.run_frames(frames=20)
     image = pixels(window)
     assert window.page == "race" and window.ticks_run > 0
@@ -66,14 +67,14 @@ def test_watch_mode_drives_the_newest_saved_model(tmp_path):
 
     assert main(["train", "--generations", "1", "--out", str(tmp_path / "runs" / "a"),
                  "--quiet"]) == 0
-    window = make_app(tmp_path, mode="watch")
+    window = make_app(tmp_path, brain="watch")
     window.run_frames(frames=10)
     assert window.page == "race" and window.session.brain.name == "network"
     window.close()
 
 
 def test_watch_mode_without_a_model_stays_at_the_picker_and_says_why(tmp_path):
-    window = make_app(tmp_path, mode="watch")
+    window = make_app(tmp_path, brain="watch")
     assert window.page == "menu" and "no saved model" in window.menu.message
     window.close()
 
@@ -83,12 +84,12 @@ def test_the_picker_starts_a_mode_by_number_and_esc_comes_back(tmp_path):
     assert window.page == "menu"
     assert share_near(pixels(window), (0, 0, 0)) < 0.9  # the picker is drawn
     press(window, key._3)
-    assert window.page == "race" and window.mode.key == MODES[2].key
+    assert window.page == "race" and window.kind.name == registry.BRAINS[2].name
     press(window, key.ESCAPE)
     assert window.page == "menu"
     press(window, key.DOWN)
     press(window, key.ENTER)
-    assert window.mode.key == MODES[1].key
+    assert window.kind.name == registry.BRAINS[1].name
     window.close()
 
 
@@ -182,7 +183,7 @@ def test_f1_shows_every_key_of_the_key_map(app):
 
 
 def test_arrows_drive_the_car_in_drive_yourself(tmp_path):
-    window = make_app(tmp_path, mode="human")
+    window = make_app(tmp_path, brain="human")
     hold(window, key.UP)
     window.run_frames(frames=30)
     assert window.session.world.speed[0] > 5
@@ -235,7 +236,7 @@ def test_the_readme_lists_the_key_map():
 
 @pytest.mark.parametrize("mode", ["td3", "ddpg"])
 def test_td3_and_ddpg_learn_live_show_their_memory_and_save(tmp_path, mode):
-    window = make_app(tmp_path, mode=mode)
+    window = make_app(tmp_path, brain=mode)
     press(window, key.N)
     for _ in range(8):
         press(window, key.BRACKETRIGHT)  # max
@@ -243,8 +244,8 @@ def test_td3_and_ddpg_learn_live_show_their_memory_and_save(tmp_path, mode):
         window.run_frames(frames=5)
     assert any(line.startswith("replay ") for line in window.status_lines())
     press(window, key.S)
-    from racer.agents.models import load_driver
+    from racer.agents.registry import load_brain
 
-    driver = load_driver(window.run_dir)
+    driver = load_brain(window.run_dir)
     assert driver.act(np.zeros((1, 6), dtype=np.float32)).shape == (1, 2)
     window.close()

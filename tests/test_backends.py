@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from racer.agents.mlp import MLPPopulation
-from racer.agents.pursuit import PursuitDriver
+from racer.agents.pursuit import PursuitController
 from racer.car import fast
 from racer.car.wallgrid import WallGrid
 from racer.track import generate_track
@@ -26,7 +26,7 @@ def mixed_actions(world, driver, brains, wobble):
 def test_numba_and_numpy_agree_at_every_tick_of_a_1200_tick_rollout(seed):
     track = generate_track(seed)
     worlds = [World(track, 20, backend=b) for b in ("numpy", "numba")]
-    driver = PursuitDriver(track)
+    driver = PursuitController(track)
     brains = MLPPopulation.random(np.random.default_rng(seed), 10)
     wobble = np.random.default_rng(seed).uniform(0.85, 1.0, (10, 2))
     for _ in range(EPISODE_TICKS):

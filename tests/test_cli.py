@@ -24,17 +24,17 @@ def test_bench_sim_prints_car_steps_and_ticks_per_second_as_json(capsys):
 
 def test_play_headless_runs_the_window_and_measures_it(tmp_path, capsys):
     shot = tmp_path / "race.png"
-    assert main(["play", "--headless", "--agent", "ea", "--ticks", "120", "--screenshot",
+    assert main(["play", "--headless", "--brain", "ea", "--ticks", "120", "--screenshot",
                  str(shot), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["ticks"] >= 120 and result["frames"] > 0 and result["mode"] == "ea"
+    assert result["ticks"] >= 120 and result["frames"] > 0 and result["brain"] == "ea"
     assert shot.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_play_headless_without_a_mode_pictures_the_picker(tmp_path, capsys):
     shot = tmp_path / "picker.png"
     assert main(["play", "--headless", "--screenshot", str(shot), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["mode"] == "picker" and shot.exists()
+    assert json.loads(capsys.readouterr().out)["brain"] == "picker" and shot.exists()
 
 
 def test_play_without_a_display_says_so_and_runs_the_headless_demo():

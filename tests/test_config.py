@@ -43,7 +43,7 @@ def test_the_paper_preset_is_the_papers_setup():
     ("[evolution]\nelitism = 1\n", "true or false"),
     ("[tea]\nsugar = 2\n", "unknown table [tea]"),
     ("[car]\nmax_speed = 0\n", "max_speed"),
-    ("[run]\nagent = 'dqn'\n", "ea, td3, ddpg"),
+    ("[run]\nagent = 'td3'\nbrain = 'ea'\n", "run.agent and run.brain are one setting"),
 ])
 def test_bad_values_name_the_file_the_key_and_what_is_allowed(tmp_path, text, needle):
     path = tmp_path / "bad.toml"
@@ -58,3 +58,20 @@ def test_missing_and_directory_configs_are_errors(tmp_path):
         load_config(tmp_path / "none.toml")
     with pytest.raises(ConfigError, match="is a directory"):
         load_config(tmp_path)
+
+
+def test_the_old_key_run_agent_reads_as_run_brain(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text("[run]\nagent = 'td3'\n")
+    assert load_config(path).run.brain == "td3"
+
+
+def test_train_names_the_brains_that_train_for_an_unknown_one(tmp_path, capsys):
+    from racer.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text("[run]\nbrain = 'dqn'\n")
+    assert main(["train", "--config", str(path), "--out", str(tmp_path / "run")]) == 2
+    error = capsys.readouterr().err
+    assert f"{path}: run.brain = 'dqn'; allowed: ea, td3, ddpg" in error
+    assert not (tmp_path / "run").exists()

@@ -17,7 +17,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
-from racer.agents.pursuit import PursuitDriver
+from racer.agents.pursuit import PursuitController
 from racer.car.params import CarParams
 from racer.env import ENV_ID, RaceEnv, RaceVectorEnv
 from racer.errors import ActionError, ConfigError
@@ -34,7 +34,7 @@ def pursue(env: RaceEnv, ticks: int) -> tuple[list[float], dict, bool, bool]:
     """Drive ``env`` (already reset) with the scripted driver; rewards, last info and the
     last terminated and truncated."""
     world = env.unwrapped.world
-    driver = PursuitDriver(world.track, corner_margin=1.3)
+    driver = PursuitController(world.track, corner_margin=1.3)
     rewards, info, terminated, truncated = [], {}, False, False
     for _ in range(ticks):
         action = driver.act_world(world)[0].astype(np.float32)

@@ -74,7 +74,8 @@ def test_a_run_resumed_from_its_state_continues_the_same_history():
     first = Evolution(PAPER, seed=2)
     part = Session(first, seed=2).run(3)
     state = {k: v.copy() for k, v in first.state().items()}
-    resumed = Evolution.from_state(PAPER, 2, first.params, state)
+    resumed = Evolution(PAPER, seed=2)
+    resumed.load_state(state, None)
     rest = Session(resumed, seed=2, start_index=resumed.generation).run(3)
     assert scores(part + rest) == scores(whole)
 
@@ -90,4 +91,4 @@ def test_several_tracks_per_generation_sum_the_fitness():
 def test_a_state_that_does_not_fit_the_config_is_refused():
     state = Evolution(PAPER).state()
     with pytest.raises(ValueError, match="does not fit"):
-        Evolution.from_state(replace(PAPER, shape=(6, 8, 2)), 0, None, state)
+        Evolution(replace(PAPER, shape=(6, 8, 2))).load_state(state, None)

@@ -6,9 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from racer.agents.driver import NetworkDriver
 from racer.agents.mlp import MLPPopulation
-from racer.agents.models import ModelError, load_network, model_path, save_network
+from racer.agents.models import ModelError, load_network, save_network
+from racer.agents.network import NetworkBrain
+from racer.agents.registry import model_path
 from racer.car import CarParams
 from racer.track import generate_track
 from racer.world import World
@@ -42,7 +43,7 @@ def test_an_original_game_save_loads_with_its_car_and_computes_as_the_game_did(t
 
 def test_an_original_game_save_drives(tmp_path):
     networks, params = load_network(original_save(tmp_path)[0])
-    driver = NetworkDriver(networks, params, n_cars=3)
+    driver = NetworkBrain(networks, params, n_cars=3)
     world = World(generate_track(1), 3, params)
     for _ in range(50):
         world.step(driver.act(world.observe()))

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from racer.agents.pursuit import PursuitDriver
+from racer.agents.pursuit import PursuitController
 from racer.track import generate_track
 from racer.world import World
 
@@ -12,7 +12,7 @@ from racer.world import World
 def test_pursuit_completes_a_lap_on_50_random_tracks_without_crashing(seeds):
     for seed in seeds:
         track = generate_track(seed)
-        world, driver = World(track, 1), PursuitDriver(track)
+        world, driver = World(track, 1), PursuitController(track)
         while not world.step(driver.act_world(world)).done:
             pass
         assert world.alive[0], f"crashed on seed {seed}"
@@ -21,7 +21,7 @@ def test_pursuit_completes_a_lap_on_50_random_tracks_without_crashing(seeds):
 
 def test_pursuit_drives_many_cars_at_once():
     track = generate_track(7)
-    world, driver = World(track, 5), PursuitDriver(track)
+    world, driver = World(track, 5), PursuitController(track)
     for _ in range(200):
         actions = driver.act_world(world)
         assert actions.shape == (5, 2)

@@ -47,7 +47,7 @@ def test_eval_of_a_run_directory_prints_the_figures(tmp_path, capsys):
 
 
 def test_eval_of_the_pursuit_driver_laps_every_track(capsys):
-    assert main(["eval", "--agent", "pursuit", "--tracks", "4", "--seed", "10", "--json"]) == 0
+    assert main(["eval", "--brain", "pursuit", "--tracks", "4", "--seed", "10", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["lap_share"] == 1.0 and result["crash_share"] == 0.0 and result["min"] >= 40
 
@@ -124,7 +124,7 @@ def test_an_existing_run_is_not_overwritten_without_force(tmp_path):
     (["eval", "NOWHERE"], "NOWHERE: no such file or run directory"),
     (["train", "--resume", "NOWHERE"], "NOWHERE: no such run directory"),
     (["plot", "NOWHERE"], "NOWHERE: no such run directory"),
-    (["eval"], "MODEL or --agent pursuit"),
+    (["eval"], "MODEL or --brain pursuit"),
 ])
 def test_missing_runs_and_models_are_one_line_errors(args, needle):
     done = racer(*args)
@@ -172,7 +172,7 @@ def test_train_and_eval_on_a_track_file(tmp_path, capsys):
 @pytest.mark.parametrize("agent", ["td3", "ddpg"])
 def test_td3_and_ddpg_train_resume_and_evaluate(tmp_path, agent, capsys):
     out = tmp_path / agent
-    assert main(["train", "--agent", agent, "--episodes", "2", "--seed", "1", "--out",
+    assert main(["train", "--brain", agent, "--episodes", "2", "--seed", "1", "--out",
                  str(out), "--quiet"]) == 0
     history = History.read_csv(out / "history.csv")
     assert history.columns[-2:] == ("transitions", "updates") and len(history) == 2

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from racer.agents.driver import PursuitBrain
 from racer.agents.evolution import Evolution
+from racer.agents.pursuit import PursuitBrain
 from racer.config import EvolutionConfig
 from racer.track import generate_track
 from racer.training import COLUMNS, TRAIN_SEED_BASE, Session, track_seed
@@ -49,7 +49,7 @@ def test_should_stop_ends_the_run_between_generations():
     session = Session(PursuitBrain(1), seed=0, max_ticks=50)
     asked = iter([False, False, True])
     rows = session.run(10, should_stop=lambda: next(asked))
-    assert len(rows) == 2 and not session.running
+    assert len(rows) == 2 and session.index == 2
 
 
 def test_observe_sees_every_tick():

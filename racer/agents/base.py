@@ -10,8 +10,9 @@ calls the hooks in this order, for each generation (EA) or episode (TD3)::
                      None to race one more round, on another track, first
 
 ``save(path)`` writes the model a user can load again (``racer eval``, ``racer play
---load``). Car dynamics travel with the brain (``params``), so a car drives with the
-dynamics it learned on.
+--load``) as ``model_file`` in a run directory; ``state()`` and ``load_state()`` are what
+``racer train --resume`` needs. Car dynamics travel with the brain (``params``), so a car
+drives with the dynamics it learned on. Brains are listed in ``agents/registry.py``.
 """
 
 from __future__ import annotations
@@ -27,10 +28,17 @@ class Brain:
     """Base class: no-op hooks; subclasses set ``n_cars`` and ``params`` and define act."""
 
     name: str = "brain"
+    """The brain kind's name in the registry (agents/registry.py)."""
     n_cars: int = 1
     params: CarParams = CarParams()
     extra_columns: tuple[str, ...] = ()
     """History columns this brain adds through finish(), after the Session's own."""
+    model_file: str | None = None
+    """The file save() writes in a run directory (model.npz, model.pt); None: no model."""
+    best_column: str = "max"
+    """The history column whose highest value the progress bar and the HUD call "best"."""
+    rounds: int = 1
+    """Rounds (tracks) a generation or episode races before finish() returns its values."""
 
     def start(self, world) -> None:
         """A generation or episode begins on ``world`` (already reset on its track)."""
@@ -47,5 +55,24 @@ class Brain:
         episode is over too, or None to race another round (a fresh track) first."""
         return {}
 
+    def status(self) -> list[str]:
+        """Lines about the brain itself for the window's HUD (TD3: its replay memory)."""
+        return []
+
+    @property
+    def can_save(self) -> bool:
+        """Whether save() has a model to write now."""
+        return self.model_file is not None
+
     def save(self, path: str | Path) -> None:
         raise NotImplementedError(f"{self.name} has no model to save")
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What a resumed run needs besides the model file: at least ``index``, the
+        generation or episode about to run."""
+        raise NotImplementedError(f"{self.name} does not train, so it cannot resume")
+
+    def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
+        """Continue from ``state()``'s arrays and the model file a run directory holds
+        (``model``, which may not exist yet); ValueError when they do not fit."""
+        raise NotImplementedError(f"{self.name} does not train, so it cannot resume")

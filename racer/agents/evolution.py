@@ -17,6 +17,7 @@ import numpy as np
 
 from racer.agents.base import Brain
 from racer.agents.mlp import MLPPopulation, genome_size
+from racer.agents.models import NETWORK_FILE, save_network
 from racer.car.params import CarParams
 from racer.config import EvolutionConfig
 
@@ -57,19 +58,17 @@ class Evolution(Brain):
 
     name = "ea"
     extra_columns = ()
+    model_file = NETWORK_FILE
 
-    def __init__(self, config: EvolutionConfig, seed: int = 0, params: CarParams | None = None,
-                 genomes: np.ndarray | None = None, generation: int = 0) -> None:
+    def __init__(self, config: EvolutionConfig, seed: int = 0,
+                 params: CarParams | None = None) -> None:
         self.config = config
         self.seed = seed
         self.params = params or CarParams()
-        self.generation = generation
-        if genomes is None:
-            population = MLPPopulation.random(np.random.default_rng([seed, INIT]),
-                                              config.population, config.shape,
-                                              config.init_scale, config.biases, config.hidden)
-            genomes = population.genomes
-        self.population = MLPPopulation(genomes, config.shape, config.biases, config.hidden)
+        self.generation = 0
+        self.population = MLPPopulation.random(np.random.default_rng([seed, INIT]),
+                                               config.population, config.shape,
+                                               config.init_scale, config.biases, config.hidden)
         self.n_cars = config.population
         self.best: MLPPopulation | None = None
         """The best network of the last finished generation."""
@@ -84,7 +83,7 @@ class Evolution(Brain):
         self._score += world.score
         self._distance += world.next_checkpoint_distance
         self._rounds += 1
-        if self._rounds < self.config.tracks_per_generation:
+        if self._rounds < self.rounds:
             return None
         order = rank(self._score, self._distance)
         self._score[:], self._distance[:], self._rounds = 0, 0, 0
@@ -100,19 +99,27 @@ class Evolution(Brain):
         """What a resumed run needs: the population about to race, and its index."""
         return {"index": np.array(self.generation), "genomes": self.population.genomes}
 
-    @classmethod
-    def from_state(cls, config: EvolutionConfig, seed: int, params: CarParams,
-                   state: dict[str, np.ndarray]) -> Evolution:
+    def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
+        """The population and generation of a saved state (the model file is not needed)."""
         genomes = state.get("genomes")
-        if genomes is None or genomes.shape != (config.population,
-                                                 genome_size(config.shape, config.biases)):
+        if genomes is None or genomes.shape != (self.config.population,
+                                                 genome_size(self.config.shape,
+                                                             self.config.biases)):
             raise ValueError("the saved population does not fit the run's configuration")
-        return cls(config, seed, params, genomes, int(state["index"]))
+        self.population = MLPPopulation(genomes, self.config.shape, self.config.biases,
+                                        self.config.hidden)
+        self.generation = int(state["index"])
+
+    @property
+    def can_save(self) -> bool:
+        return self.best is not None
+
+    @property
+    def rounds(self) -> int:
+        return self.config.tracks_per_generation
 
     def save(self, path: str | Path) -> None:
         """The best network of the last generation, as model.npz."""
-        from racer.agents.models import save_network
-
         if self.best is None:
             raise ValueError("no generation has finished yet")
         save_network(path, self.best, self.generation, self.params)

@@ -1,4 +1,5 @@
-"""Model files: our network file (.npz), the original game's JSON saves, run directories.
+"""Model files: our network file (.npz), the original game's JSON saves, and the names a
+run directory gives model files.
 
 Our network file (``model.npz``, read with ``allow_pickle=False``) holds ``format`` =
 "racer-mlp", ``version``, ``genomes (n, P)`` float64, ``shape``, ``biases``, ``hidden``,
@@ -24,6 +25,10 @@ from racer.errors import ConfigError, RacerError
 from racer.files import atomic_write, read_npz, read_text, short_reason
 
 FORMAT, VERSION = "racer-mlp", 2
+NETWORK_FILE = "model.npz"
+"""Where a run directory keeps a network (the EA's best)."""
+TORCH_FILE = "model.pt"
+"""Where a run directory keeps a TD3 / DDPG model (actor, critics, optimizers)."""
 
 
 class ModelError(RacerError):
@@ -106,19 +111,6 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
     return MLPPopulation(genome, shape, False, "linear"), _car(source, car)
 
 
-def model_path(path: str | os.PathLike[str]) -> Path:
-    """The model file a MODEL argument names: a run directory's model, or the file."""
-    path = Path(path)
-    if path.is_dir():
-        for name in ("model.npz", "model.pt"):
-            if (path / name).is_file():
-                return path / name
-        raise ModelError(f"{path}: not a run directory (no model.npz or model.pt)")
-    if not path.exists():
-        raise ModelError(f"{path}: no such file or run directory")
-    return path
-
-
 def _check_network(source: str, shape: list[int], hidden: str) -> None:
     if len(shape) < 2 or shape[0] != 6 or shape[-1] != 2 or min(shape) < 1:
         raise ModelError(f"{source}: network shape {shape}; allowed: 6 inputs, 2 outputs")
@@ -131,18 +123,3 @@ def _car(source: str, values: dict) -> CarParams:
         return CarParams.from_dict(values, "car")
     except ConfigError as error:
         raise ModelError(f"{source}: {error}") from None
-
-
-def load_driver(path: str | os.PathLike[str], n_cars: int = 1):
-    """A Brain that drives with a saved model (MODEL: a run directory or a model file):
-    our network or an original-game save, or a TD3 / DDPG actor (model.pt)."""
-    from racer.agents.driver import NetworkDriver
-
-    path = model_path(path)
-    if path.suffix == ".pt":
-        from racer.agents.td3 import ActorDriver, load_actor
-
-        actor, params = load_actor(path)
-        return ActorDriver(actor, params, n_cars)
-    networks, params = load_network(path)
-    return NetworkDriver(networks.subset(slice(0, 1)), params, n_cars)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from racer.agents.base import Brain
 from racer.car.params import CarParams
 from racer.car.physics import DEG
 
@@ -25,7 +26,7 @@ MARGINS = (2.2, 1.9, 1.7, 1.5, 1.3, 1.1, 0.9)
 """Corner margins the driver practises with, boldest first (see plan)."""
 
 
-class PursuitDriver:
+class PursuitController:
     """Drives N cars on one track. ``act(x, y, angle, speed) -> (N, 2)`` steer, throttle.
 
     corner_margin: how much faster than the centre line's curvature allows the plan takes
@@ -42,8 +43,7 @@ class PursuitDriver:
         if corner_margin is None:
             corner_margin = practise(track, self.params, look_ahead, ticks)
         self.corner_margin = corner_margin
-        self.points, self.speed_plan = plan(track.centerline, self.params,
-                                                          corner_margin)
+        self.points, self.speed_plan = plan(track.centerline, self.params, corner_margin)
 
     def act(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray,
             speed: np.ndarray) -> np.ndarray:
@@ -69,13 +69,37 @@ class PursuitDriver:
         return self.act(world.x, world.y, world.angle, world.speed)
 
 
+class PursuitBrain(Brain):
+    """The pursuit controller as a brain: it reads the world's state, not the sensors, so it
+    plans afresh on each track it starts on."""
+
+    name = "pursuit"
+
+    def __init__(self, n_cars: int = 1, params: CarParams | None = None) -> None:
+        self.n_cars = n_cars
+        self.params = params or CarParams()
+        self._controller: PursuitController | None = None
+        self._track = None
+        self._world = None
+
+    def start(self, world) -> None:
+        # A world is reused from race to race: compare tracks, not worlds.
+        if self._controller is None or self._track is not world.track:
+            self._controller = PursuitController(world.track, self.params)
+            self._track = world.track
+        self._world = world
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self._controller.act_world(self._world)
+
+
 def practise(track, params: CarParams, look_ahead: tuple[float, float], ticks: int) -> float:
     """The boldest of MARGINS that drives the track for ``ticks`` without a crash."""
     from racer.world import World
 
     for margin in MARGINS:
         world = World(track, 1, params, max_ticks=ticks)
-        driver = PursuitDriver(track, params, corner_margin=margin, look_ahead=look_ahead)
+        driver = PursuitController(track, params, corner_margin=margin, look_ahead=look_ahead)
         while not world.step(driver.act_world(world)).done:
             pass
         if world.alive[0]:

@@ -24,6 +24,7 @@ import torch
 from torch import nn
 
 from racer.agents.base import Brain
+from racer.agents.models import TORCH_FILE
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
 from racer.car.params import OBS_SIZE, CarParams, car_table
@@ -177,6 +178,7 @@ class TD3Brain(Brain):
     exploration noise, every car's transitions into one memory."""
 
     extra_columns = ("transitions", "updates")
+    model_file = TORCH_FILE
 
     def __init__(self, config: TD3Config, seed: int = 0, params: CarParams | None = None,
                  name: str = "td3") -> None:
@@ -232,6 +234,10 @@ class TD3Brain(Brain):
     def state(self) -> dict[str, np.ndarray]:
         return {"index": np.array(self.episode)}
 
+    def status(self) -> list[str]:
+        return [f"replay {len(self.learner.memory):,} transitions, "
+                f"{self.learner.critic_updates:,} updates"]
+
     def save(self, path: str | os.PathLike[str]) -> None:
         """model.pt: the actor (what eval and play drive with), the critics, targets,
         optimizers and counters; loadable with torch.load(weights_only=True)."""
@@ -250,6 +256,13 @@ class TD3Brain(Brain):
             state = self.learner.memory.state_dict()
             atomic_write(memory, lambda temp: np.savez(temp, **state), suffix=".npz")
 
+    def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
+        """Continue a run: the model file's weights, optimizers and counters when it exists
+        (a run stopped before its first episode has none), at the state's episode."""
+        if model is not None and model.is_file():
+            self.restore(model)
+        self.episode = int(state["index"])
+
     def restore(self, path: str | os.PathLike[str]) -> None:
         """Continue from a saved model.pt (and memory.npz beside it, when there is one)."""
         payload = load_payload(path)
@@ -266,7 +279,7 @@ class TD3Brain(Brain):
         # without the memory, learning waits for it to refill: no updates on too few
 
 
-class ActorDriver(Brain):
+class ActorBrain(Brain):
     """A trained TD3 / DDPG actor driving, without noise: for eval and the window."""
 
     name = "actor"

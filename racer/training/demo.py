@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import time
 
-from racer.agents.driver import NetworkDriver, PursuitBrain
 from racer.agents.evolution import Evolution
+from racer.agents.network import NetworkBrain
+from racer.agents.pursuit import PursuitBrain
 from racer.config import Config
 from racer.track import Track
 from racer.training.evaluate import evaluate, evaluation_tracks
@@ -30,7 +31,7 @@ def headless_demo(seed: int = 0, generations: int = 10, track: Track | None = No
     wall = time.perf_counter() - start
     minutes = generations * config.evolution.tracks_per_generation * 30 / 60
     tracks = [track] if track is not None else evaluation_tracks(5, 0)
-    learned = evaluate(NetworkDriver(brain.best, config.car), tracks)
+    learned = evaluate(NetworkBrain(brain.best, config.car), tracks)
     pursuit = evaluate(PursuitBrain(1), tracks)
     lines += [
         f"{generations} generations in {wall:.1f} s: {minutes:.0f} simulated minutes a car.",

@@ -3,7 +3,8 @@
     config.toml    every setting the run used
     history.csv    one row per generation or episode, flushed at once
     history.png    the reward history (redrawn every few generations and at the end)
-    model.npz      the latest model (EA: the best network of the last generation)
+    model.npz      the latest model (EA: the best network of the last generation), or
+    model.pt       TD3 / DDPG's: the brain's model_file
     state.npz      what --resume needs to continue exactly (EA: the whole population)
 
 After each generation the row goes to history.csv first, then the model and the state,
@@ -20,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from racer.agents import registry
+from racer.agents.base import Brain
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
 from racer.files import atomic_write, read_npz
@@ -28,14 +31,15 @@ from racer.training.history import History, HistoryWriter, plot_history
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
 
 
-def default_run_dir(agent: str, seed: int) -> Path:
-    return Path("runs") / f"{agent}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+def default_run_dir(brain: str, seed: int, runs: Path = Path("runs")) -> Path:
+    return runs / f"{brain}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 class RunDir:
-    """An open run directory that records rows, models and state."""
+    """A run directory that records rows, models and state (``writer``: history.csv, open
+    for appending; None for the window's snapshots, which rewrite it whole)."""
 
-    def __init__(self, path: Path, config: Config, writer: HistoryWriter) -> None:
+    def __init__(self, path: Path, config: Config, writer: HistoryWriter | None = None) -> None:
         self.path = path
         self.config = config
         self._writer = writer
@@ -67,6 +71,7 @@ class RunDir:
             if not (path / name).is_file():
                 raise RacerError(f"{path}: not a run directory that can resume (no {name})")
         config = load_config(path / CONFIG)
+        registry.trainer(config, str(path / CONFIG))
         state = load_state(path / STATE)
         done = int(state["index"])
         history = History.read_csv(path / HISTORY)
@@ -79,28 +84,43 @@ class RunDir:
         writer = HistoryWriter(path / HISTORY, history.columns, append=True)
         return cls(path, config, writer), history, state
 
-    def record(self, row: dict, brain, state: dict[str, np.ndarray]) -> None:
-        """One finished generation: its row, then the model and the state."""
+    def record(self, row: dict, brain: Brain) -> None:
+        """One finished generation or episode: its row, then the model and the state."""
         self._writer.write(row)
-        brain.save(self.path / brain_model_name(brain))
-        self.save_state(state)
+        self.save(brain)
+
+    def save(self, brain: Brain) -> Path | None:
+        """The brain's model file (when it has one to write) and, for a brain that trains,
+        what resume needs. Returns the model's path."""
+        model = None
+        if brain.model_file is not None and brain.can_save:
+            model = self.path / brain.model_file
+            brain.save(model)
+        if registry.kind(self.config.run.brain).trains:
+            self.save_state(brain.state())
+        return model
 
     def save_state(self, state: dict[str, np.ndarray]) -> None:
         save_state(self.path / STATE, state)
 
     def plot(self, history: History) -> Path:
         figure = self.path / FIGURE
-        plot_history(history, figure, title=f"{self.config.run.agent} - {self.path.name}",
-                     x_label="generation" if self.config.run.agent == "ea" else "episode")
+        plot_history(history, figure, title=f"{self.config.run.brain} - {self.path.name}",
+                     x_label=registry.kind(self.config.run.brain).unit)
         return figure
 
+    @classmethod
+    def snapshot(cls, path: Path, config: Config, history: History, brain: Brain) -> Path | None:
+        """Everything a live session has so far (the window's S key): config, history,
+        model and state, each written whole and atomically. Returns the model's path."""
+        path.mkdir(parents=True, exist_ok=True)
+        write_config(config, path / CONFIG)
+        HistoryWriter.rewrite(path / HISTORY, history)
+        return cls(path, config).save(brain)
+
     def close(self) -> None:
-        self._writer.close()
-
-
-def brain_model_name(brain) -> str:
-    """Networks of the EA are numpy arrays (model.npz); TD3 and DDPG are torch (model.pt)."""
-    return "model.npz" if brain.name in ("ea", "network") else "model.pt"
+        if self._writer is not None:
+            self._writer.close()
 
 
 def save_state(path: Path, state: dict[str, np.ndarray]) -> None:

@@ -66,11 +66,6 @@ class Session:
         self._next_track = track
         self._obs = None
 
-    @property
-    def running(self) -> bool:
-        """True between the first tick of a generation and its end."""
-        return self._obs is not None
-
     def tick(self) -> dict | None:
         """One tick of the current generation (starting it, or its next round, when
         needed). Returns the history row when this tick ended the generation, else None."""

@@ -3,13 +3,50 @@ chart of max and mean per generation. Drawn in window px, on top of the world.""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pyglet
 from pyglet import shapes
+
+from racer.world import TICKS_PER_SECOND
 
 PANEL = (20, 24, 28, 190)
 TEXT = (235, 238, 240, 255)
 MAX_COLOUR, MEAN_COLOUR = (90, 170, 255), (255, 170, 60)
 CHART_W, CHART_H, CHART_POINTS = 220, 70, 100
+
+
+def race_status(title: str, unit: str, session, selected: int, speed: str, fps: float,
+                paused: bool, debug: bool, run_dir: Path | None) -> list[str]:
+    """The HUD's lines for a race of ``session`` (a training.Session) of the brain called
+    ``title`` whose history rows are ``unit``s; ``selected``: the car the camera follows."""
+    world, brain, rows = session.world, session.brain, session.history.rows
+    best = max((r[brain.best_column] for r in rows), default=0)
+    last = f"{_num(rows[-1]['max'])} / {rows[-1]['mean']:.1f}" if rows else "-"
+    lines = [
+        title + ("   PAUSED" if paused else ""),
+        f"{unit} {session.index + 1}" + (f", track {session.round + 1} of {brain.rounds}"
+                                         if brain.rounds > 1 else ""),
+        f"time {world.tick / TICKS_PER_SECOND:4.1f} / "
+        f"{world.max_ticks / TICKS_PER_SECOND:.0f} s",
+        f"cars alive {world.n_alive} of {world.n_cars}",
+        f"best so far {_num(best)}   last max / mean {last}",
+        f"car {selected + 1}: {int(world.score[selected])} checkpoints",
+        f"speed {speed}   {fps:.0f} fps",
+        *brain.status(),
+    ]
+    if debug:
+        lines.append("in  " + " ".join(f"{v:.2f}" for v in world.observe()[selected]))
+        if session.last_actions is not None:
+            steer, throttle = session.last_actions[selected]
+            lines.append(f"out steer {steer:+.2f} throttle {throttle:.2f}")
+    if run_dir is not None:
+        lines.append(f"run dir {run_dir}")
+    return lines
+
+
+def _num(value: float) -> str:
+    return f"{value:g}" if isinstance(value, int) or float(value).is_integer() else f"{value:.1f}"
 
 
 class Hud:

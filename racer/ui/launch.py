@@ -16,7 +16,7 @@ def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def launch(*, mode: str | None, load: str | None, seed: int, speed, track, headless: bool,
+def launch(*, brain: str | None, load: str | None, config, speed, track, headless: bool,
            ticks: int | None = None, screenshot: str | None = None,
            debug: bool = False) -> dict | None:
     """Open the app. Headless: run ``ticks`` ticks (or draw the picker once), save the
@@ -32,7 +32,7 @@ def launch(*, mode: str | None, load: str | None, seed: int, speed, track, headl
     pyglet.options["headless"] = headless
     from racer.ui.app import App, AppOptions
 
-    options = AppOptions(mode=mode, load=load, seed=seed, speed=speed, track=track)
+    options = AppOptions(brain=brain, load=load, config=config, speed=speed, track=track)
     try:
         app = App(options, visible=not headless)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
@@ -44,7 +44,7 @@ def launch(*, mode: str | None, load: str | None, seed: int, speed, track, headl
         if screenshot is not None:
             app.screenshot(screenshot)
             result["screenshot"] = screenshot
-        result["mode"] = app.mode.key if app.mode else "picker"
+        result["brain"] = app.kind.name if app.kind else "picker"
         if app.page == "menu" and app.menu.message:
             result["message"] = app.menu.message
         app.close()
