@@ -85,8 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
                               "(checkpoints), lap_share, crash_share, tracks.")
     evaluate.add_argument("model", nargs="?", metavar="MODEL",
                           help="a run directory, a model.npz, or an original-game JSON save")
-    _brain_argument(evaluate, [k for k in registry.BRAINS if not k.trains and k.name != "watch"
-                               and k.name != "human"],
+    _brain_argument(evaluate, [k for k in registry.BRAINS
+                               if not (k.trains or k.keyboard or k.watches)],
                     "a brain that needs no model: pursuit, the scripted driver")
     evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
     evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
@@ -150,6 +150,7 @@ def _train(args: argparse.Namespace) -> int:
                                        generations=args.generations, episodes=args.episodes,
                                        track=args.track)
         kind = registry.trainer(config, source)
+        config = config.with_overrides("run", brain=kind.name)  # config.toml names it
         if args.cars is not None:
             if kind.cars is None:
                 raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
@@ -161,7 +162,7 @@ def _train(args: argparse.Namespace) -> int:
         run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=args.force)
         run_dir.save_state(brain.state())  # resumable from the very start
         history = None
-    kind = registry.kind(config.run.brain)
+    kind = registry.of_config(config)
     track = Track.from_file(config.run.track) if config.run.track else None
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
                       start_index=int(brain.state()["index"]), history=history)
@@ -268,8 +269,7 @@ def _positive(value: int, name: str) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from racer.bench import bench_sim, bench_td3
-    from racer.bench_replay import bench_per
+    from racer.bench import bench_per, bench_sim, bench_td3
 
     _positive(args.cars, "cars")
     if not args.seconds > 0:
@@ -286,15 +286,17 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _play(args: argparse.Namespace) -> int:
+    from racer.agents import registry
     from racer.config import load_config
     from racer.track import Track
-    from racer.ui.launch import display_available, launch
+    from racer.ui.display import display_available
+    from racer.ui.launch import launch
 
     _positive(args.ticks, "ticks")
     config = load_config(args.config).with_overrides("run", seed=args.seed, track=args.track)
     config.check(args.config or "command line")
     track = Track.from_file(config.run.track) if config.run.track else None
-    brain = "watch" if args.load else args.brain
+    brain = registry.watcher().name if args.load else args.brain
     speed = args.speed if args.speed == "max" else float(args.speed)
     if speed != "max" and speed.is_integer():
         speed = int(speed)

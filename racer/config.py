@@ -170,9 +170,10 @@ class TD3Config:
 class RunConfig:
     """One training run: which brain, how long, from which seed."""
 
-    brain: str = "ea"
-    """The brain that learns: a name from agents/registry.py (ea, td3, ddpg). Files written
-    before the name settled call this key ``agent``; it still reads."""
+    brain: str = ""
+    """The brain that learns: a name from agents/registry.py (ea, td3, ddpg); empty: the
+    registry's first, ea. Files written before the name settled call this key ``agent``;
+    it still reads."""
     seed: int = 0
     """Seeds every track, network and mutation of the run: the same seed, the same run."""
     generations: int = 1000
@@ -199,7 +200,6 @@ class Config:
 
     def check(self, source: str = "config") -> Config:
         r = self.run
-        _require(source, "run.brain", bool(r.brain), "a brain's name (racer train --help)")
         _require(source, "run.seed", 0 <= r.seed < 2**31, "a whole number in [0, 2**31)")
         _require(source, "run.generations", r.generations >= 1, "a whole number >= 1")
         _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")

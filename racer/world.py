@@ -105,6 +105,11 @@ class World:
         nxt = self.checkpoints[(self.score + 1) % len(self.checkpoints)]
         return np.hypot(nxt[:, 0] - self.x, nxt[:, 1] - self.y)
 
+    @property
+    def leader(self) -> int:
+        """The car in front: alive cars first, then checkpoints, then closest to the next."""
+        return int(rank(self.score + self.alive * (10**9), self.next_checkpoint_distance)[0])
+
     def step(self, actions: np.ndarray) -> StepResult:
         """Advance every car one tick under actions (N, 2): steer, throttle."""
         actions = np.ascontiguousarray(actions, dtype=np.float64)
@@ -151,6 +156,12 @@ class World:
         obs[live, :5] = read_sensors(self.grid, x, y, self.angle[live])
         obs[live, 5] = self.speed[live] / self.params[MAX_SPEED, live]
         return int(self.alive.sum())
+
+
+def rank(score: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    """Indices of cars, best first: more checkpoints first; ties go to the car closer to
+    its next checkpoint; remaining ties to the lower index."""
+    return np.lexsort((np.arange(len(score)), distance, -np.asarray(score)))
 
 
 def _raise_bad_action(actions: np.ndarray, row: int) -> None:

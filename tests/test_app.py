@@ -69,7 +69,7 @@ def test_watch_mode_drives_the_newest_saved_model(tmp_path):
                  "--quiet"]) == 0
     window = make_app(tmp_path, brain="watch")
     window.run_frames(frames=10)
-    assert window.page == "race" and window.session.brain.name == "network"
+    assert window.page == "race" and type(window.session.brain).__name__ == "NetworkBrain"
     window.close()
 
 

@@ -94,7 +94,8 @@ def test_ou_noise_has_its_stationary_statistics_and_resets():
     noise = OUNoise(2000, 2, theta=0.15, sigma=0.2, dt=1.0, rng=np.random.default_rng(0))
     for _ in range(200):
         x = noise.sample()
-    assert x.std() == pytest.approx(noise.stationary_std(), rel=0.05)
+    stationary = 0.2 * np.sqrt(1.0 / (1.0 - (1.0 - 0.15) ** 2))  # sigma^2 dt / (1 - (1-theta dt)^2)
+    assert x.std() == pytest.approx(stationary, rel=0.05)
     assert abs(x.mean()) < 0.02
     lagged = np.corrcoef(x.ravel(), noise.sample().ravel())[0, 1]
     assert lagged == pytest.approx(1 - 0.15, abs=0.03)  # the one-step autocorrelation

@@ -27,8 +27,6 @@ from racer.car.params import CarParams
 class Brain:
     """Base class: no-op hooks; subclasses set ``n_cars`` and ``params`` and define act."""
 
-    name: str = "brain"
-    """The brain kind's name in the registry (agents/registry.py)."""
     n_cars: int = 1
     params: CarParams = CarParams()
     extra_columns: tuple[str, ...] = ()
@@ -65,14 +63,14 @@ class Brain:
         return self.model_file is not None
 
     def save(self, path: str | Path) -> None:
-        raise NotImplementedError(f"{self.name} has no model to save")
+        raise NotImplementedError(f"{type(self).__name__} has no model to save")
 
     def state(self) -> dict[str, np.ndarray]:
         """What a resumed run needs besides the model file: at least ``index``, the
         generation or episode about to run."""
-        raise NotImplementedError(f"{self.name} does not train, so it cannot resume")
+        raise NotImplementedError(f"{type(self).__name__} does not train, so it cannot resume")
 
     def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
         """Continue from ``state()``'s arrays and the model file a run directory holds
         (``model``, which may not exist yet); ValueError when they do not fit."""
-        raise NotImplementedError(f"{self.name} does not train, so it cannot resume")
+        raise NotImplementedError(f"{type(self).__name__} does not train, so it cannot resume")

@@ -20,14 +20,9 @@ from racer.agents.mlp import MLPPopulation, genome_size
 from racer.agents.models import NETWORK_FILE, save_network
 from racer.car.params import CarParams
 from racer.config import EvolutionConfig
+from racer.world import rank
 
 INIT, BREED = 0xE0, 0xE1
-
-
-def rank(score: np.ndarray, distance: np.ndarray) -> np.ndarray:
-    """Indices of cars, best first: more checkpoints first; ties go to the car closer to
-    its next checkpoint; remaining ties to the lower index."""
-    return np.lexsort((np.arange(len(score)), distance, -np.asarray(score)))
 
 
 def mutate(genomes: np.ndarray, config: EvolutionConfig, rng: np.random.Generator) -> np.ndarray:
@@ -56,7 +51,6 @@ def breed(parents: np.ndarray, size: int, config: EvolutionConfig,
 class Evolution(Brain):
     """A population of ``config.population`` networks that evolves after every generation."""
 
-    name = "ea"
     extra_columns = ()
     model_file = NETWORK_FILE
 

@@ -16,8 +16,6 @@ from racer.car.params import CarParams
 
 
 class HumanBrain(Brain):
-    name = "human"
-
     def __init__(self, read_keys: Callable[[], tuple[float, float]],
                  params: CarParams | None = None) -> None:
         self.read_keys = read_keys

@@ -16,7 +16,6 @@ from racer.car.params import CarParams
 class NetworkBrain(Brain):
     """Networks (MLPPopulation) driving their cars, the car dynamics they were trained on."""
 
-    name = "network"
     model_file = NETWORK_FILE
 
     def __init__(self, networks: MLPPopulation, params: CarParams | None = None,

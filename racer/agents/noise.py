@@ -26,10 +26,6 @@ class OUNoise:
         self.x += self.theta * (self.mu - self.x) * self.dt + self.sigma * np.sqrt(self.dt) * shock
         return self.x.copy()
 
-    def stationary_std(self) -> float:
-        t = self.theta * self.dt
-        return float(self.sigma * np.sqrt(self.dt / (1.0 - (1.0 - t) ** 2)))
-
 
 class GaussianNoise:
     """Independent N(0, sigma^2) each tick."""

@@ -73,8 +73,6 @@ class PursuitBrain(Brain):
     """The pursuit controller as a brain: it reads the world's state, not the sensors, so it
     plans afresh on each track it starts on."""
 
-    name = "pursuit"
-
     def __init__(self, n_cars: int = 1, params: CarParams | None = None) -> None:
         self.n_cars = n_cars
         self.params = params or CarParams()

@@ -56,6 +56,15 @@ class BrainKind:
     """A driver (a Brain that does not learn) from a saved model file, for n cars."""
     reads: tuple[str, ...] = ()
     """File endings that load_model reads, besides model_file's."""
+    keyboard: bool = False
+    """It drives with the window's arrow keys (the key map leaves them to it)."""
+    watches: bool = False
+    """It drives with a saved model (``racer play --load PATH``)."""
+
+    @property
+    def endings(self) -> tuple[str, ...]:
+        """The file endings load_model reads."""
+        return ((Path(self.model_file).suffix,) if self.model_file else ()) + self.reads
 
     @property
     def runs_key(self) -> str:
@@ -77,7 +86,7 @@ def _td3(ddpg: bool) -> Callable[[Config, int, Inputs], Brain]:
 
         torch.set_num_threads(1)  # small networks: threads cost more than they bring
         settings = config.td3.as_ddpg() if ddpg else config.td3
-        return TD3Brain(settings, seed, config.car, name="ddpg" if ddpg else "td3")
+        return TD3Brain(settings, seed, config.car)
 
     return build
 
@@ -123,7 +132,7 @@ BRAINS: list[BrainKind] = [
               _evolution, trains=True, unit="generation", cars=("evolution", "population"),
               model_file=NETWORK_FILE, load_model=_network_driver, reads=(".json",)),
     BrainKind("human", "Drive yourself", "arrow keys: Up to accelerate, Left / Right to steer",
-              _human),
+              _human, keyboard=True),
     BrainKind("pursuit", "Pursuit", "the scripted reference driver", _pursuit),
     BrainKind("td3", "TD3", "one car learns by reinforcement, episode after episode",
               _td3(ddpg=False), trains=True, unit="episode", cars=("td3", "cars"),
@@ -132,9 +141,9 @@ BRAINS: list[BrainKind] = [
               _td3(ddpg=True), trains=True, unit="episode", cars=("td3", "cars"),
               model_file=TORCH_FILE, load_model=_actor_driver),
     BrainKind("watch", "Watch a saved model", "the newest model in runs/, or play --load PATH",
-              _saved),
+              _saved, watches=True),
 ]
-"""Every brain, in the picker's order."""
+"""Every brain, in the picker's order; the first that trains is the default of racer train."""
 
 
 def register(kind: BrainKind) -> None:
@@ -156,17 +165,29 @@ def kind(name: str, source: str = "--brain") -> BrainKind:
 
 
 def trainer(config: Config, source: str) -> BrainKind:
-    """The kind that ``config.run.brain`` names, which must train; ConfigError otherwise."""
-    found = next((k for k in BRAINS if k.name == config.run.brain and k.trains), None)
+    """The kind that ``config.run.brain`` names (none: the first that trains), which must
+    train; ConfigError otherwise."""
+    found = next((k for k in BRAINS if k.trains and config.run.brain in (k.name, "")), None)
     if found is None:
         raise ConfigError(f"{source}: run.brain = {config.run.brain!r}; allowed: "
                           + ", ".join(names(trains=True)))
     return found
 
 
+def of_config(config: Config) -> BrainKind:
+    """The kind that ``config.run.brain`` names (none: the first that trains)."""
+    return kind(config.run.brain, "run.brain") if config.run.brain else trainer(config, "")
+
+
 def build(config: Config, inputs: Inputs | None = None, name: str | None = None) -> Brain:
     """A new brain of kind ``name`` (default: the config's run.brain), seeded by run.seed."""
-    return kind(name or config.run.brain).build(config, config.run.seed, inputs or Inputs())
+    found = kind(name) if name else trainer(config, "config")
+    return found.build(config, config.run.seed, inputs or Inputs())
+
+
+def watcher() -> BrainKind:
+    """The kind that drives with a saved model."""
+    return next(k for k in BRAINS if k.watches)
 
 
 def resume(config: Config, state: dict, run_dir: Path) -> Brain:
@@ -200,9 +221,7 @@ def load_brain(path: str | os.PathLike[str], n_cars: int = 1) -> Brain:
     path = model_path(path)
     suffix = path.suffix.lower()
     for k in BRAINS:
-        endings = (Path(k.model_file).suffix,) + k.reads if k.model_file else k.reads
-        if k.load_model is not None and suffix in endings:
+        if k.load_model is not None and suffix in k.endings:
             return k.load_model(path, n_cars)
-    readable = sorted({e for k in BRAINS if k.load_model for e in
-                       (Path(k.model_file).suffix if k.model_file else "", *k.reads) if e})
+    readable = sorted({e for k in BRAINS if k.load_model for e in k.endings})
     raise ModelError(f"{path}: not a model file racer reads; allowed: {', '.join(readable)}")

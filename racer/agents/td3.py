@@ -180,9 +180,8 @@ class TD3Brain(Brain):
     extra_columns = ("transitions", "updates")
     model_file = TORCH_FILE
 
-    def __init__(self, config: TD3Config, seed: int = 0, params: CarParams | None = None,
-                 name: str = "td3") -> None:
-        self.name = name
+    def __init__(self, config: TD3Config, seed: int = 0,
+                 params: CarParams | None = None) -> None:
         self.config = config
         self.seed = seed
         self.params = params or CarParams()
@@ -243,7 +242,7 @@ class TD3Brain(Brain):
         optimizers and counters; loadable with torch.load(weights_only=True)."""
         c = self.config
         payload = {
-            "format": FORMAT, "version": 1, "algorithm": self.name,
+            "format": FORMAT, "version": 2,
             "actor_hidden": list(c.actor_hidden), "critic_hidden": list(c.critic_hidden),
             "twin_critics": c.twin_critics,
             "car": self.params.as_dict(),
@@ -281,8 +280,6 @@ class TD3Brain(Brain):
 
 class ActorBrain(Brain):
     """A trained TD3 / DDPG actor driving, without noise: for eval and the window."""
-
-    name = "actor"
 
     def __init__(self, actor: nn.Module, params: CarParams, n_cars: int = 1) -> None:
         self.actor, self.params, self.n_cars = actor, params, n_cars

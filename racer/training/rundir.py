@@ -96,7 +96,7 @@ class RunDir:
         if brain.model_file is not None and brain.can_save:
             model = self.path / brain.model_file
             brain.save(model)
-        if registry.kind(self.config.run.brain).trains:
+        if registry.of_config(self.config).trains:
             self.save_state(brain.state())
         return model
 
@@ -105,8 +105,8 @@ class RunDir:
 
     def plot(self, history: History) -> Path:
         figure = self.path / FIGURE
-        plot_history(history, figure, title=f"{self.config.run.brain} - {self.path.name}",
-                     x_label=registry.kind(self.config.run.brain).unit)
+        kind = registry.of_config(self.config)
+        plot_history(history, figure, title=f"{kind.name} - {self.path.name}", x_label=kind.unit)
         return figure
 
     @classmethod
@@ -121,6 +121,13 @@ class RunDir:
     def close(self) -> None:
         if self._writer is not None:
             self._writer.close()
+
+
+def newest_run(runs: Path) -> Path | None:
+    """The run directory in ``runs`` whose model file is the newest, if any."""
+    files = {k.model_file for k in registry.BRAINS if k.model_file}
+    models = [p for name in files for p in runs.glob(f"*/{name}") if p.is_file()]
+    return max(models, key=lambda p: p.stat().st_mtime).parent if models else None
 
 
 def save_state(path: Path, state: dict[str, np.ndarray]) -> None:

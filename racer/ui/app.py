@@ -22,13 +22,13 @@ from pyglet.math import Mat4
 from pyglet.window import key, mouse
 
 from racer.agents import registry
-from racer.agents.evolution import rank
 from racer.config import Config
 from racer.errors import RacerError
 from racer.track import Track, generate_track
 from racer.training import Session
-from racer.training.rundir import RunDir
+from racer.training.rundir import RunDir, newest_run
 from racer.ui.camera import Camera
+from racer.ui.display import gl_config
 from racer.ui.hud import Hud, Overlay, race_status
 from racer.ui.menu import Menu
 from racer.ui.render import ASSETS, CarsView, DebugView, TrackView
@@ -39,7 +39,6 @@ SPEEDS: tuple[float | str, ...] = (0.5, 1, 2, 4, 8, 16, 32, 64, "max")
 MAX_BUDGET = 0.014
 """Seconds of a frame that "max" speed may spend on ticks, so the window stays responsive."""
 MAX_TICKS_PER_FRAME = 400
-
 
 DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
 """In "Drive yourself" the arrows drive the car instead."""
@@ -104,7 +103,7 @@ class App(pyglet.window.Window):
         """Leave the picker and race the brain of the registry called ``name``."""
         kind = registry.kind(name)
         config = self.options.config.with_overrides("run", brain=name)
-        model = self.options.load or newest_model(self.options.runs)
+        model = self.options.load or newest_run(self.options.runs)
         try:
             brain = kind.build(config, config.run.seed,
                                registry.Inputs(read_keys=self._read_driving_keys, model=model))
@@ -155,7 +154,7 @@ class App(pyglet.window.Window):
         self._sync_views()
         world = self.session.world
         if self.follow_leader:
-            self.selected = leader(world)
+            self.selected = world.leader
         self.selected %= world.n_cars
         self.camera.follow(world.x[self.selected], world.y[self.selected], dt)
 
@@ -231,7 +230,7 @@ class App(pyglet.window.Window):
     def on_key_press(self, symbol: int, modifiers: int):
         if self.page == "menu":
             return self._menu_key(symbol)
-        if self.kind.name == "human" and symbol in DRIVING_KEYS:
+        if self.kind.keyboard and symbol in DRIVING_KEYS:
             return pyglet.event.EVENT_HANDLED
         for binding in KEYMAP:
             if symbol in binding.keys:
@@ -435,35 +434,6 @@ def help_text() -> str:
     lines = ["Keys", ""] + [f"  {b.name:<6} {b.help}" for b in KEYMAP]
     lines += ["", "  Drive yourself: Up accelerates, Left / Right steer.", "  Mouse wheel: zoom."]
     return "\n".join(lines)
-
-
-def gl_config() -> pyglet.gl.Config | None:
-    """8 bits a colour (headless EGL defaults to 5-6-5) and 4x multisampling where the
-    driver has them; else whatever it offers."""
-    display = pyglet.display.get_display()
-    screen = display.get_default_screen()
-    for samples in (4, 0):
-        wanted = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8,
-                                  double_buffer=True, sample_buffers=int(samples > 0),
-                                  samples=samples)
-        try:
-            return screen.get_best_config(wanted)
-        except pyglet.window.NoSuchConfigException:
-            continue
-    return None
-
-
-def leader(world) -> int:
-    """The car in front: alive cars first, then checkpoints, then closest to the next."""
-    order = rank(world.score + world.alive * (10**9), world.next_checkpoint_distance)
-    return int(order[0])
-
-
-def newest_model(runs: Path) -> Path | None:
-    """The run directory in runs/ whose model file is the newest, if any."""
-    files = {k.model_file for k in registry.BRAINS if k.model_file}
-    models = [p for name in files for p in runs.glob(f"*/{name}") if p.is_file()]
-    return max(models, key=lambda p: p.stat().st_mtime).parent if models else None
 
 
 def keys_markdown() -> str:

@@ -42,19 +42,8 @@ class Camera:
     def zoom_by(self, factor: float) -> None:
         self.zoom = min(MAX_ZOOM, max(MIN_ZOOM, self.zoom * factor))
 
-    def fit(self, bounds: tuple[float, float, float, float], width: int, height: int) -> None:
-        """Show the whole of bounds (xmin, ymin, xmax, ymax) px."""
-        xmin, ymin, xmax, ymax = bounds
-        self.jump((xmin + xmax) / 2, (ymin + ymax) / 2)
-        self.zoom = min(MAX_ZOOM, max(MIN_ZOOM, 0.95 * min(width / (xmax - xmin),
-                                                              height / (ymax - ymin))))
-
     def view(self, width: int, height: int) -> Mat4:
         x, y, zoom = float(self.x), float(self.y), float(self.zoom)  # no numpy scalars for GL
         return (Mat4.from_translation(Vec3(width / 2, height / 2, 0))
                 @ Mat4.from_scale(Vec3(zoom, zoom, 1))
                 @ Mat4.from_translation(Vec3(-x, -y, 0)))
-
-    def to_world(self, sx: float, sy: float, width: int, height: int) -> tuple[float, float]:
-        """The world point under window pixel (sx, sy)."""
-        return (self.x + (sx - width / 2) / self.zoom, self.y + (sy - height / 2) / self.zoom)

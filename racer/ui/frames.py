@@ -25,7 +25,7 @@ def _import_pyglet(headless: bool) -> Any:
         if headless:
             pyglet.options["headless"] = True
         elif not pyglet.options["headless"]:
-            from racer.ui.launch import display_available
+            from racer.ui.display import display_available
 
             if not display_available():
                 raise RacerError("render_mode 'human' needs a display (DISPLAY or "
@@ -44,19 +44,13 @@ class FrameRenderer:
         pyglet = _import_pyglet(headless=not visible)
         from racer.ui import render
         from racer.ui.camera import Camera
+        from racer.ui.display import gl_config
 
         self._pyglet, self._render = pyglet, render
         width, height = FRAME_SIZE
         try:
-            # 8 bits a channel: headless EGL's default config is RGB 565, which shifts colours.
-            config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8,
-                                      double_buffer=True)
-            try:
-                self.window = pyglet.window.Window(width, height, caption="racer",
-                                                   visible=visible, config=config)
-            except pyglet.window.NoSuchConfigException:
-                self.window = pyglet.window.Window(width, height, caption="racer",
-                                                   visible=visible)
+            self.window = pyglet.window.Window(width, height, caption="racer", visible=visible,
+                                               config=gl_config(multisample=False))
         except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
             raise RacerError(f"cannot open a window: {error}") from None
         self.camera = Camera()

@@ -2,18 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import sys
 from pathlib import Path
 
 from racer.errors import RacerError
-
-
-def display_available() -> bool:
-    """Whether a window can open on a screen (X11 or Wayland) here."""
-    if sys.platform != "linux":
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def launch(*, brain: str | None, load: str | None, config, speed, track, headless: bool,
