@@ -249,3 +249,15 @@ def test_td3_and_ddpg_learn_live_show_their_memory_and_save(tmp_path, mode):
     driver = load_brain(window.run_dir)
     assert driver.act(np.zeros((1, 6), dtype=np.float32)).shape == (1, 2)
     window.close()
+
+
+def test_the_window_builds_its_brain_from_the_config_it_was_given(tmp_path):
+    from pathlib import Path
+
+    from racer.config import load_config
+
+    paper = load_config(Path(__file__).parent.parent / "configs" / "ea_paper.toml")
+    window = make_app(tmp_path, brain="ea", config=paper)
+    assert window.session.brain.config == paper.evolution
+    assert window.session.brain.rounds == 1 != load_config(None).evolution.tracks_per_generation
+    window.close()

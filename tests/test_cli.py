@@ -63,3 +63,14 @@ def test_every_command_has_help():
     for args in (["--help"], ["play", "--help"], ["bench", "--help"]):
         done = run(*args)
         assert done.returncode == 0 and "usage: racer" in done.stdout
+
+
+def test_play_takes_a_config_as_train_does(tmp_path, capsys):
+    config = tmp_path / "small.toml"
+    config.write_text("[run]\nmax_ticks = 30\n[evolution]\npopulation = 6\n")
+    assert main(["play", "--headless", "--agent", "ea", "--config", str(config), "--ticks",
+                 "70", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["ticks"] >= 70
+    config.write_text("[evolution]\npopulation = 1\n")
+    assert main(["play", "--headless", "--brain", "ea", "--config", str(config)]) == 2
+    assert "evolution.population" in capsys.readouterr().err

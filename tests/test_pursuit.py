@@ -28,3 +28,13 @@ def test_pursuit_drives_many_cars_at_once():
         assert np.all(np.abs(actions[:, 0]) <= 1) and np.all((0 <= actions[:, 1]) <= 1)
         world.step(actions)
     assert world.alive.all() and (world.score == world.score[0]).all() and world.score[0] > 10
+
+
+def test_the_pursuit_brain_plans_afresh_for_each_race_of_one_world():
+    """The Session reuses its World from race to race; the driver must see each new track
+    (it once kept the first track's plan and crashed from race 2 on)."""
+    from racer.agents.pursuit import PursuitBrain
+    from racer.training import Session
+
+    rows = Session(PursuitBrain(1), seed=0).run(4)
+    assert all(row["max"] >= 40 for row in rows), [row["max"] for row in rows]

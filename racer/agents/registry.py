@@ -202,14 +202,17 @@ def resume(config: Config, state: dict, run_dir: Path) -> Brain:
 
 
 def model_path(path: str | os.PathLike[str]) -> Path:
-    """The model file a MODEL argument names: a run directory's model, or the file itself."""
+    """The model file a MODEL argument names: a run directory's model (its config's brain's
+    model file, else the first model file of any brain found there), or the file itself."""
     path = Path(path)
-    files = list(dict.fromkeys(k.model_file for k in BRAINS if k.model_file))
     if path.is_dir():
+        owner = _run_brain(path)
+        files = [owner.model_file] if owner and owner.model_file else list(
+            dict.fromkeys(k.model_file for k in BRAINS if k.model_file))
         for name in files:
             if (path / name).is_file():
                 return path / name
-        raise ModelError(f"{path}: not a run directory (no {' or '.join(files)})")
+        raise ModelError(f"{path}: not a run directory with a model (no {' or '.join(files)})")
     if not path.exists():
         raise ModelError(f"{path}: no such file or run directory")
     return path
@@ -217,11 +220,24 @@ def model_path(path: str | os.PathLike[str]) -> Path:
 
 def load_brain(path: str | os.PathLike[str], n_cars: int = 1) -> Brain:
     """A Brain that drives with a saved model (MODEL: a run directory or a model file): the
-    loader of the brain kind whose model file (or one of the files it reads) ends alike."""
-    path = model_path(path)
-    suffix = path.suffix.lower()
-    for k in BRAINS:
+    loader of the run's brain, or for a file of the first brain whose files end alike."""
+    file = model_path(path)
+    owner = _run_brain(Path(path)) if Path(path).is_dir() else None
+    suffix = file.suffix.lower()
+    for k in ([owner] if owner else BRAINS):
         if k.load_model is not None and suffix in k.endings:
-            return k.load_model(path, n_cars)
+            return k.load_model(file, n_cars)
     readable = sorted({e for k in BRAINS if k.load_model for e in k.endings})
-    raise ModelError(f"{path}: not a model file racer reads; allowed: {', '.join(readable)}")
+    raise ModelError(f"{file}: not a model file racer reads; allowed: {', '.join(readable)}")
+
+
+def _run_brain(run_dir: Path) -> BrainKind | None:
+    """The brain kind a run directory's config.toml names, if it has one racer knows."""
+    from racer.config import load_config
+
+    if not (run_dir / "config.toml").is_file():
+        return None
+    try:
+        return of_config(load_config(run_dir / "config.toml"))
+    except RacerError:
+        return None
