@@ -162,6 +162,12 @@ def test_s_saves_a_model_that_loads(app):
     assert len(networks) == 1 and (app.run_dir / "config.toml").exists()
     assert (app.run_dir / "history.csv").read_text().count("\n") == 1 + len(app.session.history)
     assert str(model) in app.message
+    from racer.cli import main  # the window's run directory resumes as any run does
+
+    done = len(app.session.history)
+    assert main(["train", "--resume", str(app.run_dir), "--generations", str(done + 1),
+                 "--quiet"]) == 0
+    assert (app.run_dir / "history.csv").read_text().count("\n") == 1 + done + 1
 
 
 def test_h_writes_the_history_plot_and_shows_it(app):

@@ -1,4 +1,4 @@
-"""The desktop app: one pyglet window, a mode picker, and the fixed-step loop.
+"""The desktop app: one pyglet window, the picker of brains, and the fixed-step loop.
 
 The simulation runs at a fixed 40 ticks per simulated second, decoupled from drawing: each
 frame adds ``dt * speed`` to an accumulator and runs one ``Session.tick()`` per 1/40 s in
@@ -97,7 +97,7 @@ class App(pyglet.window.Window):
         if options.brain is not None:
             self.start(options.brain)
 
-    # ------------------------------------------------------------------ modes
+    # ------------------------------------------------------------------ brains
 
     def start(self, name: str) -> None:
         """Leave the picker and race the brain of the registry called ``name``."""

@@ -1,5 +1,5 @@
-"""The mode picker: the first screen of `racer`. Up/Down and Enter, a number key, or a
-click pick a mode; the app's MODES table says what each starts."""
+"""The picker: the first screen of `racer`, a card for each brain of the registry
+(agents/registry.py). Up/Down and Enter, a number key, or a click pick one."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ CARD_H, GAP = 64, 14
 
 
 class Menu:
-    """Cards, one a mode: (title, description) pairs, in the order of the app's MODES."""
+    """Cards, one a brain: (title, description) pairs, in the registry's order."""
 
     def __init__(self, entries: list[tuple[str, str]]) -> None:
         self.entries = entries
@@ -26,7 +26,7 @@ class Menu:
         self.title = pyglet.text.Label("racer", font_size=40, weight="bold", anchor_x="center",
                                        color=TITLE, batch=self.batch, group=front)
         self.subtitle = pyglet.text.Label(
-            "cars learn to race on random tracks  -  pick a mode", font_size=13,
+            "cars learn to race on random tracks  -  pick who drives", font_size=13,
             anchor_x="center", color=HINT, batch=self.batch, group=front)
         self.cards = [shapes.Rectangle(0, 0, 10, CARD_H, color=CARD, batch=self.batch,
                                        group=back) for _ in entries]
