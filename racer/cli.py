@@ -124,9 +124,8 @@ def _brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
 def _train(args: argparse.Namespace) -> int:
     from racer.agents import registry
     from racer.config import load_config
-    from racer.track import Track
-    from racer.training import COLUMNS, Session
-    from racer.training.rundir import RunDir, default_run_dir
+    from racer.training import train
+    from racer.training.rundir import default_run_dir
 
     for name in ("generations", "episodes", "cars"):
         if getattr(args, name) is not None:
@@ -139,42 +138,33 @@ def _train(args: argparse.Namespace) -> int:
             raise RacerError("--resume takes the run's own settings: drop --config, --brain, "
                              "--seed, --cars, --track, --out and --force (--generations or "
                              "--episodes sets the total)")
-        run_dir, history, state = RunDir.resume(args.resume)
-        config = run_dir.config.with_overrides("run", generations=args.generations,
-                                               episodes=args.episodes)
-        brain = registry.resume(config, state, run_dir.path)
+        run = train.resume(args.resume, args.generations, args.episodes)
     else:
         source = args.config or "command line"
-        config = load_config(args.config)
-        config = config.with_overrides("run", brain=args.brain, seed=args.seed,
-                                       generations=args.generations, episodes=args.episodes,
-                                       track=args.track)
-        kind = registry.trainer(config, source)
-        config = config.with_overrides("run", brain=kind.name)  # config.toml names it
+        config = load_config(args.config).with_overrides(
+            "run", brain=args.brain, seed=args.seed, generations=args.generations,
+            episodes=args.episodes, track=args.track)
+        config = train.settled(config, source)
         if args.cars is not None:
+            kind = registry.of_config(config)
             if kind.cars is None:
                 raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
             table, key = kind.cars
-            config = config.with_overrides(table, **{key: args.cars})
-        config.check(source)
-        brain = registry.build(config)
-        out = args.out or default_run_dir(kind.name, config.run.seed)
-        run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=args.force)
-        run_dir.save_state(brain.state())  # resumable from the very start
-        history = None
-    kind = registry.of_config(config)
-    track = Track.from_file(config.run.track) if config.run.track else None
-    session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
-                      start_index=int(brain.state()["index"]), history=history)
-    return _train_loop(session, run_dir, getattr(config.run, kind.runs_key), kind.unit,
-                       args.quiet)
+            config = config.with_overrides(table, **{key: args.cars}).check(source)
+        out = args.out or default_run_dir(config.run.brain, config.run.seed)
+        run = train.start(config, out, force=args.force)
+    return _train_loop(run, args.quiet)
 
 
-def _train_loop(session, run_dir, total: int, unit: str, quiet: bool) -> int:
+def _train_loop(run, quiet: bool) -> int:
+    """racer train's loop: a progress bar, and Ctrl+C stopping after the current unit."""
     import signal
 
     from tqdm import tqdm
 
+    from racer.training import train
+
+    session, unit = run.session, run.unit
     stop = {"asked": False}
 
     def on_interrupt(signum, frame):
@@ -185,8 +175,7 @@ def _train_loop(session, run_dir, total: int, unit: str, quiet: bool) -> int:
               file=sys.stderr)
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
-    left = max(0, total - session.index)
-    bar = tqdm(total=total, initial=session.index, disable=quiet, unit=f" {unit}s",
+    bar = tqdm(total=run.total, initial=session.index, disable=quiet, unit=f" {unit}s",
                dynamic_ncols=True, file=sys.stderr)
     column = session.brain.best_column
     best = max((r[column] for r in session.history.rows), default=0)
@@ -194,26 +183,18 @@ def _train_loop(session, run_dir, total: int, unit: str, quiet: bool) -> int:
     def on_row(row: dict) -> None:
         nonlocal best
         best = max(best, row[column])
-        run_dir.record(row, session.brain)
-        if row["index"] % 25 == 24:
-            run_dir.plot(session.history)
         bar.set_postfix_str(f"best {best}, max {row['max']}, mean {row['mean']:.1f}, "
                             f"{row['car_steps'] / max(row['wall_s'], 1e-9):,.0f} car-steps/s")
         bar.update(1)
 
     try:
-        session.run(left, on_row=on_row, should_stop=lambda: stop["asked"])
+        path = train.go(run, on_row, should_stop=lambda: stop["asked"])
     finally:
         signal.signal(signal.SIGINT, previous)
         bar.close()
-        run_dir.close()
-        if len(session.history):
-            run_dir.plot(session.history)
     rows = session.history.rows
-    summary = (f"{run_dir.path}: {len(rows)} {unit}s, best {best}, "
-               f"last max {rows[-1]['max']} mean {rows[-1]['mean']:.1f}" if rows else
-               f"{run_dir.path}: no {unit} finished")
-    print(summary)
+    print(f"{path}: {len(rows)} {unit}s, best {best}, last max {rows[-1]['max']} mean "
+          f"{rows[-1]['mean']:.1f}" if rows else f"{path}: no {unit} finished")
     return 0
 
 

@@ -1,0 +1,83 @@
+"""One training run, as ``racer train`` and every trial of a sweep make it: a run directory
+created from a checked config (or reopened to resume), then the loop that records every
+generation or episode into it as it ends."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from racer.agents import registry
+from racer.config import Config
+from racer.track import Track
+from racer.training.rundir import RunDir
+from racer.training.session import COLUMNS, Session
+
+PLOT_EVERY = 25
+"""Rows between two redraws of history.png while a run goes on."""
+
+
+@dataclass
+class Run:
+    """A run ready to go: its session, its directory, and how many units it runs in all."""
+
+    session: Session
+    run_dir: RunDir
+    total: int
+    unit: str
+    """"generation" or "episode"."""
+
+
+def settled(config: Config, source: str) -> Config:
+    """The config with its brain named (the default one when run.brain is empty), checked."""
+    kind = registry.trainer(config, source)
+    return config.with_overrides("run", brain=kind.name).check(source)
+
+
+def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> Run:
+    """A new run of ``config`` (settled) in directory ``out``."""
+    brain = registry.build(config)
+    run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=force)
+    run_dir.save_state(brain.state())  # resumable from the very start
+    return _ready(config, brain, run_dir, None)
+
+
+def resume(path: str | os.PathLike[str], generations: int | None = None,
+           episodes: int | None = None) -> Run:
+    """The run in ``path``, continuing from its saved state (to a new total when given)."""
+    run_dir, history, state = RunDir.resume(path)
+    config = run_dir.config.with_overrides("run", generations=generations, episodes=episodes)
+    run_dir.config = config
+    return _ready(config, registry.resume(config, state, run_dir.path), run_dir, history)
+
+
+def _ready(config: Config, brain, run_dir: RunDir, history) -> Run:
+    kind = registry.of_config(config)
+    track = Track.from_file(config.run.track) if config.run.track else None
+    session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
+                      start_index=int(brain.state()["index"]), history=history)
+    return Run(session, run_dir, getattr(config.run, kind.runs_key), kind.unit)
+
+
+def go(run: Run, on_row: Callable[[dict], None] | None = None,
+       should_stop: Callable[[], bool] = lambda: False) -> Path:
+    """Run to the total (or until should_stop() between two units), recording each row,
+    its model and state; history.png is redrawn now and then and at the end."""
+    session, run_dir = run.session, run.run_dir
+
+    def record(row: dict) -> None:
+        run_dir.record(row, session.brain)
+        if row["index"] % PLOT_EVERY == PLOT_EVERY - 1:
+            run_dir.plot(session.history)
+        if on_row is not None:
+            on_row(row)
+
+    try:
+        session.run(max(0, run.total - session.index), on_row=record, should_stop=should_stop)
+    finally:
+        run_dir.close()
+        if len(session.history):
+            run_dir.plot(session.history)
+    return run_dir.path
