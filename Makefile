@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	# torch 2.13.0 first: it is the CPU build on this machine's disk; any other spec
 	# could pull a multi-GB CUDA build.
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,sweep]'
 	touch $(STAMP)
 
 run: $(STAMP)
