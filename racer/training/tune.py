@@ -129,6 +129,8 @@ def _check_out(out: Path, spec_text: str, resume: bool) -> None:
         if read_text(copy, "a sweep spec") != spec_text:
             raise RacerError(f"{out}: the sweep there ran another spec ({copy}); resume it "
                              "with that one")
+        for stale in (out / TRIALS).glob("*.running"):  # trials a Ctrl+C or a kill cut short
+            stale.unlink()
         return
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise RacerError(f"{out}: holds files already; --resume the sweep there or pick "
