@@ -1,0 +1,132 @@
+"""docs/RESULTS.md's table, made from the sweeps' summary files in docs/results/ (no number
+in it is typed by hand). The sweeps themselves, one command per row:
+
+    racer sweep configs/sweeps/ROW.toml --out runs/sweeps/ROW
+    python docs/make_results.py --collect runs/sweeps      # copies each summary here
+    python docs/make_results.py                             # writes docs/RESULTS.md's table
+
+The table goes between the markers ``<!-- table -->`` and ``<!-- /table -->`` of
+docs/RESULTS.md; the prose around it is the report's own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+DOCS = Path(__file__).parent
+RESULTS = DOCS / "results"
+
+ROWS = (
+    # sweep, grid value, experiment, paper's best, paper's wall time
+    ("ea_paper", "run.generations=200", "EA, paper setup, 200 gen.", "", ""),
+    ("ea_paper", "run.generations=1000", "EA, paper setup, 1000 gen.", "126 (best run)",
+     "9 h 18 min"),
+    ("ea_default", "run.generations=50", "EA, default, 50 gen.", "", ""),
+    ("ea_default_long", "run.generations=200", "EA, default, 200 gen.", "", ""),
+    ("ea_default_long", "run.generations=1000", "EA, default, 1000 gen.", "", ""),
+    ("td3_paper", "run.episodes=1000", "TD3, paper setup, 1 car, 1000 ep.", "88", "4 h 12 min"),
+    ("td3_default", "run.episodes=300", "TD3, default, 1 car, 300 ep.", "", ""),
+    ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, 350 ep.", "81", "13 h 22 min"),
+)
+"""The report's rows: which sweep and setting, and the paper's figures beside ours."""
+
+
+def collect(sweeps: Path) -> None:
+    """Copy each sweep's small summary files (not its runs) into docs/results/ROW/."""
+    for sweep in sorted(p for p in sweeps.iterdir() if (p / "summary.csv").is_file()):
+        target = RESULTS / sweep.name
+        target.mkdir(parents=True, exist_ok=True)
+        for name in ("summary.csv", "summary.md", "curves.png"):
+            if (sweep / name).is_file():
+                shutil.copyfile(sweep / name, target / name)
+        print(f"collected {sweep.name}")
+    if (sweeps / "sb3_baselines.csv").is_file():
+        shutil.copyfile(sweeps / "sb3_baselines.csv", RESULTS / "sb3_baselines.csv")
+
+
+def read(row: str) -> list[dict]:
+    path = RESULTS / row / "summary.csv"
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def spread(values: list[float], digits: int = 1) -> str:
+    """mean (min to max) of values."""
+    a = np.array(values, dtype=float)
+    return f"{a.mean():.{digits}f} ({a.min():.{digits}f} to {a.max():.{digits}f})"
+
+
+def interval(values: list[float]) -> str:
+    a = np.array(values, dtype=float)
+    means = np.random.default_rng(0).choice(a, (10_000, len(a))).mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return f"{low:.1f} to {high:.1f}"
+
+
+def minutes(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
+
+
+def table() -> str:
+    lines = ["| experiment | command | seeds | paper: best | ours: best | final 10-pt avg | "
+             "unseen: mean (range) | 95% interval | laps, crashes | wall: paper | ours, a run "
+             "| transitions |", "|" + "---|" * 12]
+    for sweep, params, name, paper_best, paper_wall in ROWS:
+        trials = [t for t in read(sweep) if t["params"] == params]
+        if not trials:
+            lines.append(f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | not run | "
+                         f"{paper_best} | | | | | | {paper_wall} | | |")
+            continue
+
+        def column(key: str) -> list[float]:
+            return [float(t[key]) for t in trials]  # noqa: B023 - used at once
+
+        transitions = column("transitions")
+        lines.append(
+            f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | {len(trials)} | "
+            f"{paper_best} | {spread(column('best'))} | {np.mean(column('final_ma10')):.1f} | "
+            f"{spread(column('eval_mean'))} | {interval(column('eval_mean'))} | "
+            f"{np.mean(column('lap_share')):.0%}, {np.mean(column('crash_share')):.0%} | "
+            f"{paper_wall} | {minutes(np.mean(column('wall_s')))} | "
+            + (f"{np.mean(transitions):,.0f}" if max(transitions) > 0 else "") + " |")
+    baselines = RESULTS / "sb3_baselines.csv"
+    if baselines.is_file():
+        with open(baselines, newline="") as f:
+            runs = list(csv.DictReader(f))
+        for algo in dict.fromkeys(r["algo"] for r in runs):
+            mine = [r for r in runs if r["algo"] == algo]
+            values = [float(r["eval_mean"]) for r in mine]
+            lines.append(
+                f"| stable-baselines3 {algo.upper()}, {int(mine[0]['steps']):,} steps | "
+                f"`python docs/sb3_baselines.py` | {len(mine)} | | | | {spread(values)} | "
+                f"{interval(values)} | {np.mean([float(r['lap_share']) for r in mine]):.0%}, "
+                f"{np.mean([float(r['crash_share']) for r in mine]):.0%} | | "
+                f"{minutes(np.mean([float(r['train_wall_s']) for r in mine]))} | "
+                f"{int(mine[0]['steps']):,} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--collect", type=Path, metavar="SWEEPS",
+                        help="copy the summaries of the sweeps in this folder first")
+    args = parser.parse_args()
+    if args.collect:
+        collect(args.collect)
+    report = DOCS / "RESULTS.md"
+    text = report.read_text()
+    start, end = text.index("<!-- table -->"), text.index("<!-- /table -->")
+    report.write_text(text[:start] + "<!-- table -->\n" + table() + "\n" + text[end:])
+    print(json.dumps({"wrote": str(report)}))
+
+
+if __name__ == "__main__":
+    main()
