@@ -168,18 +168,34 @@ def test_n_cars_share_one_memory_and_each_has_its_own_noise():
     assert len({tuple(row) for row in brain.noise.x.round(6)}) == 4
 
 
-def test_a_short_seeded_run_on_a_fixed_track_raises_the_score():
-    """8 cars, 30 episodes of 300 ticks on one track (12 s). A real learning signal, not a
-    smoke test: the cars' mean score climbs from about 2 checkpoints to about 10. Seed 0
-    is one of the seeds that learn within this budget (of seeds 0-3, only 0 does: TD3 at
-    3,500 updates is fragile); the run is deterministic on a given machine."""
+def _actor_score_before_and_after(seed: int, updates: int = 4000) -> tuple[int, int]:
+    """The checkpoints the noiseless actor reaches in 200 ticks on track 3, untrained and
+    after training there (8 cars, one memory) until ``updates`` critic updates."""
     from racer.track import generate_track
     from racer.training import Session
+    from racer.training.evaluate import evaluate
 
+    track = generate_track(3)
+    config = replace(TD3Config(), cars=8, batch_size=128, warmup=300, learning_starts=300,
+                     updates_per_tick=4, actor_lr=5e-4, critic_lr=5e-4)
+    brain = TD3Brain(config, seed=seed)
+    actor = ActorBrain(brain.learner.actor, brain.params)  # drives the live weights
+    before = evaluate(actor, [track], max_ticks=200)["scores"][0]
+    session = Session(brain, seed=seed, track=track, max_ticks=200)
+    # 80 episodes: a cap only for a learner that never updates (4,000 updates take 8-20)
+    session.run(80, should_stop=lambda: brain.learner.critic_updates >= updates)
+    return before, evaluate(actor, [track], max_ticks=200)["scores"][0]
+
+
+def test_a_short_seeded_run_on_a_fixed_track_raises_the_score():
+    """A real learning signal, not a smoke test: 4,000 TD3 updates (about 6 s a seed on one
+    core) teach the noiseless actor to drive track 3. Measured on seeds 0-23: untrained, it
+    reaches 1-3 checkpoints in 200 ticks; by 3,000 updates every seed reaches 12-16, and at
+    4,000 12-13, so 8 leaves margin both ways, and the median of three seeds survives one
+    that a torch upgrade or another CPU makes unlucky. Broken learning stays at 0-3: no
+    update, a frozen actor (or actor_lr 1e-7), a zero or reward-free target, gamma 0."""
     torch.set_num_threads(1)
-    config = replace(TD3Config(), cars=8, batch_size=64, warmup=300, learning_starts=300)
-    session = Session(TD3Brain(config, seed=0), seed=0, track=generate_track(3),
-                      max_ticks=300)
-    means = [row["mean"] for row in session.run(30)]
-    first, last = np.mean(means[:5]), np.mean(means[-5:])
-    assert first < 3 and last > 6 and last > 3 * first
+    before, after = zip(*(_actor_score_before_and_after(seed) for seed in (0, 1, 2)),
+                        strict=True)
+    assert np.median(before) <= 4, f"the untrained actor already drives: {before}"
+    assert np.median(after) >= 8, f"checkpoints before {before}, after training {after}"
