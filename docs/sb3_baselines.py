@@ -74,7 +74,7 @@ def main() -> None:
     args = parser.parse_args()
     import ray
 
-    ray.init(address=args.address, include_dashboard=False, log_to_driver=False)
+    ray.init(address=args.address or "local", include_dashboard=False, log_to_driver=False)
     task = ray.remote(num_cpus=1)(run)
     rows = ray.get([task.remote(a, s, args.steps) for a in args.algos for s in args.seeds])
     ray.shutdown()

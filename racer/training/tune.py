@@ -92,9 +92,13 @@ def run_sweep(spec: Spec, spec_text: str, out: Path, *, address: str | None = No
     import ray
     from ray import tune
 
-    local = address is None and not os.environ.get("RAY_ADDRESS")
-    workers = workers or (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                          else os.cpu_count() or 1)
+    # No address: a new Ray instance of this machine's cores ("local"), never a cluster
+    # that happens to run here (ray.init's own default would join one).
+    address = address or os.environ.get("RAY_ADDRESS") or "local"
+    local = address == "local"
+    if workers is None and local:  # a cluster: as many as it has cores for
+        workers = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else os.cpu_count() or 1)
     ray.init(address=address, num_cpus=workers if local else None, include_dashboard=False,
              log_to_driver=False, logging_level="ERROR",
              runtime_env={"env_vars": {"RAY_CHDIR_TO_TRIAL_DIR": "0"}})
