@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                     + ", ".join(f"{k.name} ({k.title})" for k in registry.BRAINS))
     play.add_argument("--load", metavar="PATH",
                       help="watch this model: a run directory, model.npz or original save")
+    play.add_argument("--final", action="store_true",
+                      help="--load RUN: its latest model, not its best by validation")
     play.add_argument("--config", metavar="TOML",
                       help="settings, as racer train takes them (default: the built-in ones)")
     play.add_argument("--seed", type=int, help="run and track seed (default: the config's, 0)")
@@ -89,6 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
     _brain_argument(evaluate, [k for k in registry.BRAINS
                                if not (k.trains or k.keyboard or k.watches)],
                     "a brain that needs no model: pursuit, the scripted driver")
+    evaluate.add_argument("--final", action="store_true",
+                          help="a run directory's latest model, not its best by validation")
     evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
     evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
     evaluate.add_argument("--track", metavar="FILE", help="one track JSON or gates CSV instead")
@@ -235,10 +239,13 @@ def _eval(args: argparse.Namespace) -> int:
                              "training seeds")
         tracks = evaluation_tracks(args.tracks, args.seed)
     if args.model is None:
-        brain = registry.build(Config(), name=args.brain)
+        brain, model = registry.build(Config(), name=args.brain), None
     else:
-        brain = registry.load_brain(args.model)
+        model = registry.model_path(args.model, args.final)
+        brain = registry.load_brain(args.model, final=args.final)
     result = evaluate(brain, tracks)
+    if model is not None:
+        result["model"] = str(model)
     if args.json:
         print(json.dumps(result))
     else:
@@ -309,7 +316,8 @@ def _play(args: argparse.Namespace) -> int:
               "--brain ea --screenshot race.png", file=sys.stderr)
         print(headless_demo(seed=config.run.seed, track=track))
         return 0
-    result = launch(brain=brain, load=args.load, config=config, speed=speed, track=track,
+    result = launch(brain=brain, load=args.load, final=args.final, config=config, speed=speed,
+                    track=track,
                     headless=args.headless, ticks=args.ticks, screenshot=args.screenshot,
                     debug=args.debug)
     if result is not None:

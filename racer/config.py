@@ -182,6 +182,11 @@ class RunConfig:
     """TD3 / DDPG: episodes to run."""
     max_ticks: int = 1200
     """Ticks per generation or episode (40 a second: 1200 = 30 s)."""
+    validate_every: int = 10
+    """Every this many generations or episodes, score the current model (one car, 30 s a
+    track) on the validation tracks; the best so far is kept as best.npz / best.pt. 0: never."""
+    validation_tracks: int = 10
+    """Validation tracks: seeds 2**29 .. 2**29 + n - 1, neither trained on nor racer eval's."""
     track: str = ""
     """A track file (JSON or gates CSV) to train on every time; empty: a fresh seeded track
     for every generation or episode."""
@@ -204,6 +209,9 @@ class Config:
         _require(source, "run.generations", r.generations >= 1, "a whole number >= 1")
         _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")
         _require(source, "run.max_ticks", r.max_ticks >= 1, "a whole number >= 1")
+        _require(source, "run.validate_every", r.validate_every >= 0, "a whole number >= 0")
+        _require(source, "run.validation_tracks", 1 <= r.validation_tracks <= 1000,
+                 "a whole number from 1 to 1000")
         self.evolution.check(source)
         self.td3.check(source)
         return self

@@ -293,7 +293,8 @@ def test_rewrite_that_fails_leaves_the_old_file_and_no_temp_file(tmp_path):
 
 row_values = st.one_of(
     st.integers(min_value=-(2**63), max_value=2**63),
-    st.floats(allow_nan=False, allow_infinity=True),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.none(),  # an empty cell: val_mean on a row without validation
 )
 
 
@@ -341,3 +342,21 @@ def test_plot_history_replaces_an_existing_png(tmp_path):
     plot_history(learning_curve(20), path)
     assert read_png(path).shape[:2] == (600, 900)
     assert leftovers(tmp_path, {"history.png"}) == []
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_a_history_holds_no_nan_or_infinity(tmp_path, value):
+    with pytest.raises(TypeError, match="must be a number"):
+        History(("index", "max", "mean")).append({"index": 0, "max": value, "mean": 1})
+    path = tmp_path / "history.csv"
+    path.write_text(f"index,max,mean\n0,{value},1\n")
+    with pytest.raises(RacerError, match="is not a number"):
+        History.read_csv(path)
+
+
+def test_an_empty_cell_reads_as_none_and_its_column_as_nan(tmp_path):
+    path = tmp_path / "history.csv"
+    path.write_text("index,max,mean,val_mean\n0,3,1.5,\n1,4,2.0,80.5\n")
+    history = History.read_csv(path)
+    assert history.rows[0]["val_mean"] is None and history.rows[1]["val_mean"] == 80.5
+    assert np.isnan(history.column("val_mean")[0])

@@ -175,7 +175,7 @@ def test_td3_and_ddpg_train_resume_and_evaluate(tmp_path, agent, capsys):
     assert main(["train", "--brain", agent, "--episodes", "2", "--seed", "1", "--out",
                  str(out), "--quiet"]) == 0
     history = History.read_csv(out / "history.csv")
-    assert history.columns[-2:] == ("transitions", "updates") and len(history) == 2
+    assert history.columns[-3:] == ("transitions", "updates", "val_mean") and len(history) == 2
     assert main(["train", "--resume", str(out), "--episodes", "3", "--quiet"]) == 0
     rows = History.read_csv(out / "history.csv").rows
     assert [r["index"] for r in rows] == [0, 1, 2]

@@ -53,6 +53,11 @@ class Brain:
         episode is over too, or None to race another round (a fresh track) first."""
         return {}
 
+    def driver(self) -> Brain | None:
+        """A brain that drives one car with the current model and does not learn (what
+        validation scores), or None while there is no model yet."""
+        return None
+
     def status(self) -> list[str]:
         """Lines about the brain itself for the window's HUD (TD3: its replay memory)."""
         return []

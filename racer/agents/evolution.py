@@ -18,6 +18,7 @@ import numpy as np
 from racer.agents.base import Brain
 from racer.agents.mlp import MLPPopulation, genome_size
 from racer.agents.models import NETWORK_FILE, save_network
+from racer.agents.network import NetworkBrain
 from racer.car.params import CarParams
 from racer.config import EvolutionConfig
 from racer.world import rank
@@ -107,6 +108,10 @@ class Evolution(Brain):
     @property
     def can_save(self) -> bool:
         return self.best is not None
+
+    def driver(self) -> Brain | None:
+        """The best network of the last finished generation: model.npz."""
+        return None if self.best is None else NetworkBrain(self.best, self.params)
 
     @property
     def rounds(self) -> int:

@@ -31,6 +31,8 @@ class Inputs:
     """The window's arrow keys as (steer, throttle)."""
     model: str | os.PathLike[str] | None = None
     """A run directory or model file to drive with."""
+    final: bool = False
+    """A run directory's latest model rather than its best by validation."""
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,7 @@ def _saved(config: Config, seed: int, inputs: Inputs) -> Brain:
     if inputs.model is None:
         raise RacerError("no saved model to watch: train one first (racer train), or start "
                          "racer play --load PATH")
-    return load_brain(inputs.model)
+    return load_brain(inputs.model, final=inputs.final)
 
 
 def _network_driver(path: Path, n_cars: int) -> Brain:
@@ -201,14 +203,23 @@ def resume(config: Config, state: dict, run_dir: Path) -> Brain:
     return brain
 
 
-def model_path(path: str | os.PathLike[str]) -> Path:
-    """The model file a MODEL argument names: a run directory's model (its config's brain's
-    model file, else the first model file of any brain found there), or the file itself."""
+def best_file(model_file: str) -> str:
+    """Where a run keeps the best-by-validation copy of its model file: best.npz, best.pt."""
+    return "best" + Path(model_file).suffix
+
+
+def model_path(path: str | os.PathLike[str], final: bool = False) -> Path:
+    """The model file a MODEL argument names: in a run directory the best by validation
+    (best.*) when there is one and not ``final``, else its latest model (the file of the
+    brain its config names, else the first model file of any brain found there); or the
+    file itself."""
     path = Path(path)
     if path.is_dir():
         owner = _run_brain(path)
         files = [owner.model_file] if owner and owner.model_file else list(
             dict.fromkeys(k.model_file for k in BRAINS if k.model_file))
+        if not final:
+            files = [best_file(f) for f in files] + files
         for name in files:
             if (path / name).is_file():
                 return path / name
@@ -218,10 +229,11 @@ def model_path(path: str | os.PathLike[str]) -> Path:
     return path
 
 
-def load_brain(path: str | os.PathLike[str], n_cars: int = 1) -> Brain:
-    """A Brain that drives with a saved model (MODEL: a run directory or a model file): the
-    loader of the run's brain, or for a file of the first brain whose files end alike."""
-    file = model_path(path)
+def load_brain(path: str | os.PathLike[str], n_cars: int = 1, final: bool = False) -> Brain:
+    """A Brain that drives with a saved model (MODEL: a run directory, its best model unless
+    ``final``, or a model file): the loader of the run's brain, or for a file of the first
+    brain whose files end alike."""
+    file = model_path(path, final)
     owner = _run_brain(Path(path)) if Path(path).is_dir() else None
     suffix = file.suffix.lower()
     for k in ([owner] if owner else BRAINS):

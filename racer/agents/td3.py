@@ -233,6 +233,10 @@ class TD3Brain(Brain):
     def state(self) -> dict[str, np.ndarray]:
         return {"index": np.array(self.episode)}
 
+    def driver(self) -> Brain:
+        """A frozen copy of the actor, without noise."""
+        return ActorBrain(copy.deepcopy(self.learner.actor).eval(), self.params)
+
     def status(self) -> list[str]:
         return [f"replay {len(self.learner.memory):,} transitions, "
                 f"{self.learner.critic_updates:,} updates"]

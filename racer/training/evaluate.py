@@ -1,4 +1,5 @@
-"""`racer eval`: one car, 30 s, on each of N tracks that training never saw."""
+"""`racer eval`: one car, 30 s, on each of N tracks that training never saw; and validation,
+the same scoring on a fixed set of other tracks while a run trains."""
 
 from __future__ import annotations
 
@@ -10,6 +11,10 @@ from racer.agents.base import Brain
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
 from racer.world import EPISODE_TICKS, World
+
+VALIDATION_SEED_BASE = 2**29
+"""Validation tracks have seeds 2**29, 2**29 + 1, ...: above racer eval's 0..29 (and any
+--seed a user is likely to give it) and below the training seeds (2**30 and up)."""
 
 
 def evaluation_tracks(n: int, seed: int = 0) -> list[Track]:
@@ -47,3 +52,21 @@ def evaluate(brain: Brain, tracks: Iterable[Track], max_ticks: int = EPISODE_TIC
         "tracks": len(scores),
         "scores": scores,
     }
+
+
+class Validation:
+    """Scores a brain's current model (``Brain.driver()``) on ``n_tracks`` fixed validation
+    tracks every ``every`` generations or episodes: the mean checkpoints, as racer eval."""
+
+    def __init__(self, every: int, n_tracks: int, max_ticks: int = EPISODE_TICKS) -> None:
+        self.every = every
+        self.tracks = [generate_track(VALIDATION_SEED_BASE + i) for i in range(n_tracks)]
+        self.max_ticks = max_ticks
+
+    def score(self, index: int, brain: Brain) -> float | None:
+        """The validation mean after generation or episode ``index``, when one is due and
+        the brain has a model; else None."""
+        if (index + 1) % self.every:
+            return None
+        driver = brain.driver()
+        return None if driver is None else evaluate(driver, self.tracks, self.max_ticks)["mean"]

@@ -1,7 +1,9 @@
 """Training history: one row per generation (EA) or episode (TD3), its CSV file and its figure.
 
 A row's columns start with ``index, max, mean`` (the best car's and the cars' mean score, in
-checkpoints reached); the rest depend on the algorithm, e.g. ``wall_s`` (seconds the row took).
+checkpoints reached); the rest depend on the algorithm, e.g. ``wall_s`` (seconds the row took)
+or ``val_mean`` (the validation score, on the rows that have one: elsewhere the cell is empty,
+None in a row).
 ``history.csv`` is written one flushed line per row, so a killed run loses at most its last row.
 """
 
@@ -25,27 +27,37 @@ WINDOW = 10  # points in the moving averages of plot_history, as in the paper's 
 _INT = re.compile(r"[+-]?[0-9]+")
 
 
-def _number(key: str, value: object) -> int | float:
-    """``value`` as a plain int (integral types) or float (other reals)."""
+def _number(key: str, value: object) -> int | float | None:
+    """``value`` as a plain int (integral types) or finite float (other reals), or None (an
+    empty cell)."""
+    if value is None:
+        return None
     if isinstance(value, numbers.Integral | np.bool_):
         return int(value)
-    if isinstance(value, numbers.Real):
+    if isinstance(value, numbers.Real) and np.isfinite(value):
         return float(value)
     raise TypeError(f"history row: {key!r} must be a number, got {value!r}")
 
 
-def _parse(text: str) -> int | float:
-    """A CSV field as an int where it is written as one, else as a float (ValueError if neither)."""
+def _parse(text: str) -> int | float | None:
+    """A CSV field as an int where it is written as one, None where empty, else as a finite
+    float (ValueError if none of these)."""
+    if not text:
+        return None
     if _INT.fullmatch(text):
         return int(text)
     if "_" in text:  # float() would accept "1_0"; the writer never writes it
         raise ValueError(text)
-    return float(text)
+    value = float(text)
+    if not np.isfinite(value):  # the writer never writes NaN or infinity
+        raise ValueError(text)
+    return value
 
 
-def _line(values: Sequence[int | float]) -> str:
-    """One CSV line; floats as repr() so that they read back exactly."""
-    return ",".join(str(v) if isinstance(v, int) else repr(float(v)) for v in values) + "\n"
+def _line(values: Sequence[int | float | None]) -> str:
+    """One CSV line; floats as repr() so that they read back exactly, None as nothing."""
+    return ",".join("" if v is None else str(v) if isinstance(v, int) else repr(float(v))
+                    for v in values) + "\n"
 
 
 class History:
@@ -87,10 +99,11 @@ class History:
         return dict(self._rows[-1]) if self._rows else None
 
     def column(self, name: str) -> np.ndarray:
-        """One column over all rows, shape (len(self),) float64."""
+        """One column over all rows, shape (len(self),) float64; NaN for empty cells."""
         if name not in self.columns:
             raise KeyError(f"history has no column {name!r}; it has {', '.join(self.columns)}")
-        return np.array([r[name] for r in self._rows], dtype=np.float64)
+        return np.array([np.nan if r[name] is None else r[name] for r in self._rows],
+                        dtype=np.float64)
 
     def truncate(self, n: int) -> None:
         """Keep the first ``n`` rows (on resume: those up to the last saved model)."""
@@ -230,7 +243,8 @@ def plot_history(
     history: History, path: str | os.PathLike[str], title: str = "", x_label: str | None = None
 ) -> None:
     """Write a 900 x 600 px PNG: max and mean per row (thin) with their 10-point moving
-    averages (thick); below it, when there is a ``wall_s`` column, cumulative wall time."""
+    averages (thick) and the validation means where there are some; below it, when there is
+    a ``wall_s`` column, cumulative wall time."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
@@ -248,6 +262,11 @@ def plot_history(
         y = history.column(name)
         ax.plot(x, y, color=color, lw=0.8, alpha=0.45, marker=marker, label=name)
         ax.plot(x, moving_average(y, WINDOW), color=color, lw=2.2, label=f"{name}, {WINDOW}-pt avg")
+    if "val_mean" in history.columns:
+        scored = np.isfinite(history.column("val_mean"))
+        if scored.any():
+            ax.plot(x[scored], history.column("val_mean")[scored], color="tab:green", lw=1.4,
+                    marker="o", ms=3, label="validation mean")
     ax.set_ylabel("checkpoints")
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=4, frameon=False)
     ax.grid(alpha=0.3)

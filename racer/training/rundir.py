@@ -5,6 +5,8 @@
     history.png    the reward history (redrawn every few generations and at the end)
     model.npz      the latest model (EA: the best network of the last generation), or
     model.pt       TD3 / DDPG's: the brain's model_file
+    best.npz       the model of the best validation score so far (history's val_mean), or
+    best.pt        best.pt: what racer eval and racer play --load use unless --final
     state.npz      what --resume needs to continue exactly (EA: the whole population)
 
 After each generation the row goes to history.csv first, then the model and the state,
@@ -16,6 +18,7 @@ the index, they come out the same.
 from __future__ import annotations
 
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -23,10 +26,12 @@ import numpy as np
 
 from racer.agents import registry
 from racer.agents.base import Brain
+from racer.agents.registry import best_file
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
 from racer.files import atomic_write, read_npz
 from racer.training.history import History, HistoryWriter, plot_history
+from racer.training.session import VALIDATION_COLUMN
 
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
 
@@ -39,10 +44,13 @@ class RunDir:
     """A run directory that records rows, models and state (``writer``: history.csv, open
     for appending; None for the window's snapshots, which rewrite it whole)."""
 
-    def __init__(self, path: Path, config: Config, writer: HistoryWriter | None = None) -> None:
+    def __init__(self, path: Path, config: Config, writer: HistoryWriter | None = None,
+                 best: float | None = None) -> None:
         self.path = path
         self.config = config
         self._writer = writer
+        self.best = best
+        """The best validation mean so far (the model kept as best.*), None before one."""
 
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Config, columns: tuple[str, ...],
@@ -55,8 +63,9 @@ class RunDir:
             raise RacerError(f"{path}: holds a run already; --resume it, pick another --out, "
                              "or --force to overwrite it")
         path.mkdir(parents=True, exist_ok=True)
-        for name in (STATE, FIGURE):
-            (path / name).unlink(missing_ok=True)
+        models = {k.model_file for k in registry.BRAINS if k.model_file}
+        for name in {STATE, FIGURE} | models | {best_file(m) for m in models}:
+            (path / name).unlink(missing_ok=True)  # nothing of an older run mixes in
         write_config(config, path / CONFIG)
         writer = HistoryWriter(path / HISTORY, columns, overwrite=True)
         return cls(path, config, writer)
@@ -82,20 +91,28 @@ class RunDir:
             history.truncate(done)
             HistoryWriter.rewrite(path / HISTORY, history)
         writer = HistoryWriter(path / HISTORY, history.columns, append=True)
-        return cls(path, config, writer), history, state
+        scores = [r[VALIDATION_COLUMN] for r in history.rows
+                  if r.get(VALIDATION_COLUMN) is not None]
+        return cls(path, config, writer, max(scores, default=None)), history, state
 
     def record(self, row: dict, brain: Brain) -> None:
         """One finished generation or episode: its row, then the model and the state."""
         self._writer.write(row)
-        self.save(brain)
+        self.save(brain, row.get(VALIDATION_COLUMN))
 
-    def save(self, brain: Brain) -> Path | None:
-        """The brain's model file (when it has one to write) and, for a brain that trains,
-        what resume needs. Returns the model's path."""
+    def save(self, brain: Brain, score: float | None = None) -> Path | None:
+        """The brain's model file (when it has one to write), copied to best.* when its
+        validation ``score`` beats every earlier one, and, for a brain that trains, what
+        resume needs. Returns the model's path."""
         model = None
         if brain.model_file is not None and brain.can_save:
             model = self.path / brain.model_file
             brain.save(model)
+            if score is not None and (self.best is None or score > self.best):
+                best = self.path / best_file(brain.model_file)
+                atomic_write(best, lambda temp: shutil.copyfile(model, temp),
+                             suffix=model.suffix)
+                self.best = score
         if registry.of_config(self.config).trains:
             self.save_state(brain.state())
         return model

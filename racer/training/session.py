@@ -23,6 +23,8 @@ from racer.world import EPISODE_TICKS, World
 TRAIN_SEED_BASE = 2**30
 COLUMNS = ("index", "max", "mean", "alive", "wall_s", "car_steps", "track_seed")
 """History columns every run has; a brain may add its own after them."""
+VALIDATION_COLUMN = "val_mean"
+"""The column of a run that validates: the validation mean, empty on rows without one."""
 
 
 def track_seed(run_seed: int, index: int, round_: int = 0) -> int:
@@ -36,17 +38,22 @@ class Session:
 
     track: a fixed track for every generation (a user's own file), else a fresh seeded one.
     start_index: the first generation's index (a resumed run starts past 0), and history
-    the rows before it.
+    the rows before it. validation: scores the model now and then (training/evaluate.py)
+    into the row's val_mean.
     """
 
     def __init__(self, brain: Brain, seed: int = 0, *, track: Track | None = None,
                  max_ticks: int = EPISODE_TICKS, start_index: int = 0,
-                 history: History | None = None, backend: str = "auto") -> None:
+                 history: History | None = None, backend: str = "auto",
+                 validation=None) -> None:
         self.brain = brain
+        self.validation = validation
         self.seed = seed
         self.fixed_track = track
         self.index = start_index
-        self.history = History(COLUMNS + tuple(brain.extra_columns)) if history is None else history
+        columns = COLUMNS + tuple(brain.extra_columns)
+        columns += (VALIDATION_COLUMN,) if validation is not None else ()
+        self.history = History(columns) if history is None else history
         self._next_track: Track | None = self.track_for(start_index)
         self.world = World(self._next_track, brain.n_cars, brain.params, max_ticks=max_ticks,
                            backend=backend)
@@ -130,6 +137,8 @@ class Session:
             "track_seed": rounds[0]["track_seed"],
         }
         row.update(extra)
+        if self.validation is not None:
+            row[VALIDATION_COLUMN] = self.validation.score(self.index, self.brain)
         self.history.append(row)
         self.index += 1
         return row

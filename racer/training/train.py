@@ -12,8 +12,9 @@ from pathlib import Path
 from racer.agents import registry
 from racer.config import Config
 from racer.track import Track
+from racer.training.evaluate import Validation
 from racer.training.rundir import RunDir
-from racer.training.session import COLUMNS, Session
+from racer.training.session import COLUMNS, VALIDATION_COLUMN, Session
 
 PLOT_EVERY = 25
 """Rows between two redraws of history.png while a run goes on."""
@@ -39,7 +40,9 @@ def settled(config: Config, source: str) -> Config:
 def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> Run:
     """A new run of ``config`` (settled) in directory ``out``."""
     brain = registry.build(config)
-    run_dir = RunDir.create(out, config, COLUMNS + brain.extra_columns, force=force)
+    columns = COLUMNS + brain.extra_columns
+    columns += (VALIDATION_COLUMN,) if config.run.validate_every else ()
+    run_dir = RunDir.create(out, config, columns, force=force)
     run_dir.save_state(brain.state())  # resumable from the very start
     return _ready(config, brain, run_dir, None)
 
@@ -56,8 +59,13 @@ def resume(path: str | os.PathLike[str], generations: int | None = None,
 def _ready(config: Config, brain, run_dir: RunDir, history) -> Run:
     kind = registry.of_config(config)
     track = Track.from_file(config.run.track) if config.run.track else None
+    validates = config.run.validate_every and (history is None
+                                               or VALIDATION_COLUMN in history.columns)
+    validation = (Validation(config.run.validate_every, config.run.validation_tracks)
+                  if validates else None)
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
-                      start_index=int(brain.state()["index"]), history=history)
+                      start_index=int(brain.state()["index"]), history=history,
+                      validation=validation)
     return Run(session, run_dir, getattr(config.run, kind.runs_key), kind.unit)
 
 

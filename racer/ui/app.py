@@ -50,6 +50,8 @@ class AppOptions:
     """A brain of the registry to start at once; None: the picker."""
     load: str | None = None
     """The model of "watch": a run directory, model.npz or an original-game save."""
+    final: bool = False
+    """Watch a run directory's latest model, not its best by validation."""
     config: Config = field(default_factory=Config)
     """The settings every brain is built from (racer play --config), its seed run.seed."""
     speed: float | str = 1
@@ -105,8 +107,10 @@ class App(pyglet.window.Window):
         config = self.options.config.with_overrides("run", brain=name)
         model = self.options.load or newest_run(self.options.runs)
         try:
-            brain = kind.build(config, config.run.seed,
-                               registry.Inputs(read_keys=self._read_driving_keys, model=model))
+            shown = registry.model_path(model, self.options.final) if kind.watches and model \
+                else None
+            brain = kind.build(config, config.run.seed, registry.Inputs(
+                read_keys=self._read_driving_keys, model=model, final=self.options.final))
         except RacerError as error:
             self.menu.message = str(error)
             self.page = "menu"
@@ -121,6 +125,8 @@ class App(pyglet.window.Window):
         self._accumulator = 0.0
         self._sync_views(jump=True)
         self.camera.zoom = 0.55
+        if shown is not None:
+            self.say(f"watching {shown}", seconds=6.0)
 
     def _read_driving_keys(self) -> tuple[float, float]:
         steer = float(self.keys[key.LEFT]) - float(self.keys[key.RIGHT])

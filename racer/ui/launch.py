@@ -8,6 +8,7 @@ from racer.errors import RacerError
 
 
 def launch(*, brain: str | None, load: str | None, config, speed, track, headless: bool,
+           final: bool = False,
            ticks: int | None = None, screenshot: str | None = None,
            debug: bool = False) -> dict | None:
     """Open the app. Headless: run ``ticks`` ticks (or draw the picker once), save the
@@ -23,7 +24,8 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
     pyglet.options["headless"] = headless
     from racer.ui.app import App, AppOptions
 
-    options = AppOptions(brain=brain, load=load, config=config, speed=speed, track=track)
+    options = AppOptions(brain=brain, load=load, final=final, config=config, speed=speed,
+                         track=track)
     try:
         app = App(options, visible=not headless)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
