@@ -70,7 +70,23 @@ def test_watch_mode_drives_the_newest_saved_model(tmp_path):
     window = make_app(tmp_path, brain="watch")
     window.run_frames(frames=10)
     assert window.page == "race" and type(window.session.brain).__name__ == "NetworkBrain"
+    assert window.message.endswith("a/model.npz")  # no validation yet: the latest model
     window.close()
+
+
+def test_watch_mode_drives_a_run_s_best_model_unless_final(tmp_path):
+    from racer.cli import main
+
+    config = tmp_path / "quick.toml"
+    config.write_text("[run]\nvalidate_every = 1\nvalidation_tracks = 1\n"
+                      "[evolution]\npopulation = 4\ntracks_per_generation = 1\n")
+    run = tmp_path / "runs" / "b"
+    assert main(["train", "--config", str(config), "--generations", "1", "--out", str(run),
+                 "--quiet"]) == 0
+    for final, name in ((False, "best.npz"), (True, "model.npz")):
+        window = make_app(tmp_path, brain="watch", load=str(run), final=final)
+        assert window.page == "race" and window.message == f"watching {run / name}"
+        window.close()
 
 
 def test_watch_mode_without_a_model_stays_at_the_picker_and_says_why(tmp_path):
