@@ -5,8 +5,9 @@ in it is typed by hand). The sweeps themselves, one command per row:
     python docs/make_results.py --collect runs/sweeps      # copies each summary here
     python docs/make_results.py                             # writes docs/RESULTS.md's table
 
-The table goes between the markers ``<!-- table -->`` and ``<!-- /table -->`` of
-docs/RESULTS.md; the prose around it is the report's own.
+The table, the times and the pursuit driver's score go between the markers ``<!-- table
+-->``, ``<!-- times -->`` and ``<!-- pursuit -->`` (each closed by ``<!-- /... -->``) of
+docs/RESULTS.md; the prose around them is the report's own.
 """
 
 from __future__ import annotations
@@ -45,6 +46,10 @@ def collect(sweeps: Path) -> None:
         for name in ("summary.csv", "summary.md", "curves.png"):
             if (sweep / name).is_file():
                 shutil.copyfile(sweep / name, target / name)
+        finished = [p.stat().st_mtime for p in (sweep / "trials").glob("*.json")]
+        timing = {"started": (sweep / "spec.toml").stat().st_mtime,
+                  "finished": max(finished, default=None)}
+        (target / "timing.json").write_text(json.dumps(timing) + "\n")
         print(f"collected {sweep.name}")
     if (sweeps / "sb3_baselines.csv").is_file():
         shutil.copyfile(sweeps / "sb3_baselines.csv", RESULTS / "sb3_baselines.csv")
@@ -82,7 +87,7 @@ def table() -> str:
     for sweep, params, name, paper_best, paper_wall in ROWS:
         trials = [t for t in read(sweep) if t["params"] == params]
         if not trials:
-            lines.append(f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | not run | "
+            lines.append(f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | none finished | "
                          f"{paper_best} | | | | | | {paper_wall} | | |")
             continue
 
@@ -114,6 +119,51 @@ def table() -> str:
     return "\n".join(lines)
 
 
+HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=300",
+            "run.episodes=1000", "run.episodes=350")
+"""The README's rows: the headline setting of each experiment."""
+
+
+def readme_table(pursuit: float) -> str:
+    """The README's short table: the headline rows, as shares of the pursuit driver."""
+    lines = ["| setup | seeds | unseen tracks: mean (lowest to highest seed) | share of "
+             "pursuit | laps | a run |", "|---|---|---|---|---|---|"]
+    for sweep, params, name, _, _ in ROWS:
+        trials = [t for t in read(sweep) if t["params"] == params]
+        if params not in HEADLINE or not trials:
+            continue
+        values = np.array([float(t["eval_mean"]) for t in trials])
+        lines.append(f"| {name} (`configs/sweeps/{sweep}.toml`) | {len(trials)} | "
+                     f"{spread(list(values))} | {values.min() / pursuit:.2f} to "
+                     f"{values.max() / pursuit:.2f} | "
+                     f"{np.mean([float(t['lap_share']) for t in trials]):.0%} | "
+                     f"{minutes(np.mean([float(t['wall_s']) for t in trials]))} |")
+    return "\n".join(lines)
+
+
+def times() -> str:
+    """Per row: its trials' time on one core each, and what it takes alone on two cores;
+    and the whole report's wall time, from the first sweep's start to the last trial."""
+    lines, starts, ends = [], [], []
+    for sweep in sorted(dict.fromkeys(row[0] for row in ROWS)):
+        trials = read(sweep)
+        timing = RESULTS / sweep / "timing.json"
+        if timing.is_file():
+            t = json.loads(timing.read_text())
+            starts.append(t["started"])
+            if t["finished"]:
+                ends.append(t["finished"])
+        if trials:
+            seconds = sum(float(t["wall_s"]) for t in trials)
+            lines.append(f"- `{sweep}`: {len(trials)} trials, {minutes(seconds)} of one core "
+                         f"in all, about {minutes(seconds / 2)} alone on this machine's "
+                         "two cores")
+    if starts and ends:
+        lines.append(f"- The whole report, all sweeps sharing one local Ray cluster of 2 cores: "
+                     f"{minutes(max(ends) - min(starts))} of wall time.")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--collect", type=Path, metavar="SWEEPS",
@@ -123,8 +173,18 @@ def main() -> None:
         collect(args.collect)
     report = DOCS / "RESULTS.md"
     text = report.read_text()
-    start, end = text.index("<!-- table -->"), text.index("<!-- /table -->")
-    report.write_text(text[:start] + "<!-- table -->\n" + table() + "\n" + text[end:])
+    for marker, content in (("table", table()), ("times", times())):
+        start, end = text.index(f"<!-- {marker} -->"), text.index(f"<!-- /{marker} -->")
+        text = text[:start] + f"<!-- {marker} -->\n" + content + "\n" + text[end:]
+    pursuit = json.loads((RESULTS / "pursuit.json").read_text())["mean"]
+    start, end = text.index("<!-- pursuit -->"), text.index("<!-- /pursuit -->")
+    text = text[:start] + f"<!-- pursuit -->**{pursuit}**" + text[end:]
+    report.write_text(text)
+    readme = DOCS.parent / "README.md"
+    text = readme.read_text()
+    start, end = text.index("<!-- results -->"), text.index("<!-- /results -->")
+    readme.write_text(text[:start] + "<!-- results -->\n" + readme_table(pursuit) + "\n"
+                      + text[end:])
     print(json.dumps({"wrote": str(report)}))
 
 
