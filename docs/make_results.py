@@ -38,9 +38,38 @@ ROWS = (
 """The report's rows: which sweep and setting, and the paper's figures beside ours."""
 
 
+def redraw(sweep: Path) -> None:
+    """The sweep's summary files again, from its trials' records and runs, with this code
+    (a report drawn by an older racer gets today's figure)."""
+    from racer.agents import registry
+    from racer.training.history import History
+    from racer.training.sweep import trial_name, write_report
+
+    spec = _spec(sweep)
+    rows = [json.loads(p.read_text()) for p in sorted((sweep / "trials").glob("*.json"))]
+    histories: dict[int, list] = {}
+    for row in rows:
+        name = trial_name(row["setting"], row["seed"])
+        histories.setdefault(row["setting"], []).append(
+            History.read_csv(sweep / "runs" / name / "history.csv"))
+    unit = registry.of_config(spec.config(0, spec.seeds[0])).unit
+    write_report(spec, sweep, rows, histories, unit)
+
+
+def _spec(sweep: Path):
+    """The spec a sweep ran (its copy in the sweep's folder names its base relative to
+    configs/sweeps/, where it came from)."""
+    from racer.training.sweep import load_spec
+
+    return load_spec(DOCS.parent / "configs" / "sweeps" / f"{sweep.name}.toml")
+
+
 def collect(sweeps: Path) -> None:
-    """Copy each sweep's small summary files (not its runs) into docs/results/ROW/."""
+    """Redraw each sweep's report, then copy its small files (not its runs) into
+    docs/results/ROW/."""
     for sweep in sorted(p for p in sweeps.iterdir() if (p / "summary.csv").is_file()):
+        if any((sweep / "trials").glob("*.json")):
+            redraw(sweep)
         target = RESULTS / sweep.name
         target.mkdir(parents=True, exist_ok=True)
         for name in ("summary.csv", "summary.md", "curves.png"):

@@ -225,7 +225,8 @@ def _markdown(spec: Spec, rows: list[dict], settings: list[dict]) -> str:
 
 
 def _curves(spec: Spec, histories: dict[int, list[History]], path: Path, unit: str) -> None:
-    """Per setting: the mean over seeds of max per unit, with a band from min to max."""
+    """Per setting: the mean over seeds of the 10-point moving average of max per unit,
+    with a band from the lowest to the highest seed's (the paper's figures average too)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -236,17 +237,16 @@ def _curves(spec: Spec, histories: dict[int, list[History]], path: Path, unit: s
     figure, axes = plt.subplots(figsize=(8, 4.5), dpi=110)
     for setting, runs in sorted(histories.items()):
         length = min(len(h) for h in runs)
-        curves = np.array([h.column("max")[:length] for h in runs], dtype=np.float64)
+        curves = np.array([moving_average(h.column("max")[:length]) for h in runs])
         x = np.arange(1, length + 1)
-        line, = axes.plot(x, curves.mean(axis=0), lw=1.4,
+        line, = axes.plot(x, curves.mean(axis=0), lw=1.6,
                           label=f"{_label(spec.settings[setting])} ({len(runs)} seeds)")
         axes.fill_between(x, curves.min(axis=0), curves.max(axis=0), alpha=0.2,
                           color=line.get_color(), lw=0)
     axes.set_xlabel(unit)
-    axes.set_ylabel("max checkpoints (mean over seeds, band: min to max)")
+    axes.set_ylabel("max checkpoints, 10-pt average\n(mean over seeds; band: lowest to highest)")
     axes.grid(alpha=0.3)
     axes.legend(fontsize=8)
     figure.tight_layout()
     atomic_write(path, lambda temp: figure.savefig(temp), suffix=".png")
     plt.close(figure)
-
