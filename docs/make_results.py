@@ -59,9 +59,11 @@ def redraw(sweep: Path) -> None:
 def _spec(sweep: Path):
     """The spec a sweep ran (its copy in the sweep's folder names its base relative to
     configs/sweeps/, where it came from)."""
+    import os
+
     from racer.training.sweep import load_spec
 
-    return load_spec(DOCS.parent / "configs" / "sweeps" / f"{sweep.name}.toml")
+    return load_spec(os.path.relpath(DOCS.parent / "configs" / "sweeps" / f"{sweep.name}.toml"))
 
 
 def collect(sweeps: Path) -> None:
