@@ -349,7 +349,7 @@ def _sweep(args: argparse.Namespace) -> int:
     else:
         print(Path(summary["out"], "summary.md").read_text(), end="")
         print(f"{summary['finished']} of {summary['trials']} trials finished, "
-              f"{summary['failed']} failed: {summary['out']}")
+              f"{summary['failed']} failed: {args.out}")
     if summary["finished"] + summary["failed"] < summary["trials"]:
         print(f"racer: the sweep stopped before its end; racer sweep {args.spec} --out "
               f"{args.out} --resume continues it", file=sys.stderr)
