@@ -203,6 +203,11 @@ def resume(config: Config, state: dict, run_dir: Path) -> Brain:
     return brain
 
 
+def model_files() -> list[str]:
+    """Every brain's model file name, once each, in the registry's order."""
+    return list(dict.fromkeys(k.model_file for k in BRAINS if k.model_file))
+
+
 def best_file(model_file: str) -> str:
     """Where a run keeps the best-by-validation copy of its model file: best.npz, best.pt."""
     return "best" + Path(model_file).suffix
@@ -216,8 +221,7 @@ def model_path(path: str | os.PathLike[str], final: bool = False) -> Path:
     path = Path(path)
     if path.is_dir():
         owner = _run_brain(path)
-        files = [owner.model_file] if owner and owner.model_file else list(
-            dict.fromkeys(k.model_file for k in BRAINS if k.model_file))
+        files = [owner.model_file] if owner and owner.model_file else model_files()
         if not final:
             files = [best_file(f) for f in files] + files
         for name in files:

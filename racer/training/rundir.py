@@ -63,8 +63,8 @@ class RunDir:
             raise RacerError(f"{path}: holds a run already; --resume it, pick another --out, "
                              "or --force to overwrite it")
         path.mkdir(parents=True, exist_ok=True)
-        models = {k.model_file for k in registry.BRAINS if k.model_file}
-        for name in {STATE, FIGURE} | models | {best_file(m) for m in models}:
+        models = registry.model_files()
+        for name in {STATE, FIGURE, *models, *map(best_file, models)}:
             (path / name).unlink(missing_ok=True)  # nothing of an older run mixes in
         write_config(config, path / CONFIG)
         writer = HistoryWriter(path / HISTORY, columns, overwrite=True)
@@ -142,8 +142,8 @@ class RunDir:
 
 def newest_run(runs: Path) -> Path | None:
     """The run directory in ``runs`` whose model file is the newest, if any."""
-    files = {k.model_file for k in registry.BRAINS if k.model_file}
-    models = [p for name in files for p in runs.glob(f"*/{name}") if p.is_file()]
+    models = [p for name in registry.model_files() for p in runs.glob(f"*/{name}")
+              if p.is_file()]
     return max(models, key=lambda p: p.stat().st_mtime).parent if models else None
 
 

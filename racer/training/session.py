@@ -27,6 +27,11 @@ VALIDATION_COLUMN = "val_mean"
 """The column of a run that validates: the validation mean, empty on rows without one."""
 
 
+def history_columns(brain: Brain, validates: bool) -> tuple[str, ...]:
+    """The history columns of a run of ``brain``: COLUMNS, the brain's own, val_mean."""
+    return COLUMNS + tuple(brain.extra_columns) + ((VALIDATION_COLUMN,) if validates else ())
+
+
 def track_seed(run_seed: int, index: int, round_: int = 0) -> int:
     """The seed of the training track of generation or episode ``index``, round ``round_``."""
     mixed = int(np.random.SeedSequence([run_seed, index, round_]).generate_state(1)[0])
@@ -51,9 +56,8 @@ class Session:
         self.seed = seed
         self.fixed_track = track
         self.index = start_index
-        columns = COLUMNS + tuple(brain.extra_columns)
-        columns += (VALIDATION_COLUMN,) if validation is not None else ()
-        self.history = History(columns) if history is None else history
+        self.history = (History(history_columns(brain, validation is not None))
+                        if history is None else history)
         self._next_track: Track | None = self.track_for(start_index)
         self.world = World(self._next_track, brain.n_cars, brain.params, max_ticks=max_ticks,
                            backend=backend)

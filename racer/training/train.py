@@ -14,7 +14,7 @@ from racer.config import Config
 from racer.track import Track
 from racer.training.evaluate import Validation
 from racer.training.rundir import RunDir
-from racer.training.session import COLUMNS, VALIDATION_COLUMN, Session
+from racer.training.session import VALIDATION_COLUMN, Session, history_columns
 
 PLOT_EVERY = 25
 """Rows between two redraws of history.png while a run goes on."""
@@ -40,9 +40,8 @@ def settled(config: Config, source: str) -> Config:
 def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> Run:
     """A new run of ``config`` (settled) in directory ``out``."""
     brain = registry.build(config)
-    columns = COLUMNS + brain.extra_columns
-    columns += (VALIDATION_COLUMN,) if config.run.validate_every else ()
-    run_dir = RunDir.create(out, config, columns, force=force)
+    run_dir = RunDir.create(out, config, history_columns(brain, config.run.validate_every > 0),
+                            force=force)
     run_dir.save_state(brain.state())  # resumable from the very start
     return _ready(config, brain, run_dir, None)
 
