@@ -33,6 +33,7 @@ ROWS = (
     ("ea_default_long", "run.generations=1000", "EA, default, 1000 gen.", "", ""),
     ("td3_paper", "run.episodes=1000", "TD3, paper setup, 1 car, 1000 ep.", "88", "4 h 12 min"),
     ("td3_default", "run.episodes=300", "TD3, default, 1 car, 300 ep.", "", ""),
+    ("ddpg_default", "run.episodes=300", "DDPG, default, 1 car, 300 ep.", "", ""),
     ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, 350 ep.", "81", "13 h 22 min"),
 )
 """The report's rows: which sweep and setting, and the paper's figures beside ours."""
@@ -86,6 +87,18 @@ def collect(sweeps: Path) -> None:
         shutil.copyfile(sweeps / "sb3_baselines.csv", RESULTS / "sb3_baselines.csv")
 
 
+def milestones(trials: list[dict]) -> str:
+    """"; by 200: mean (range)" for each best_by_<m> column the trials have."""
+    keys = [k for k in trials[0] if k.startswith("best_by_") and trials[0][k]]
+    return "".join(f"; by {k[8:]}: {spread([float(t[k]) for t in trials])}" for k in keys)
+
+
+def kept_best(trials: list[dict]) -> bool:
+    """Whether the trials validated and kept a best model (sweeps from before validation
+    have no last_mean: their eval_mean is the last model's)."""
+    return all(t.get("last_mean") for t in trials)
+
+
 def read(row: str) -> list[dict]:
     path = RESULTS / row / "summary.csv"
     if not path.is_file():
@@ -113,23 +126,30 @@ def minutes(seconds: float) -> str:
 
 def table() -> str:
     lines = ["| experiment | command | seeds | paper: best | ours: best | final 10-pt avg | "
-             "unseen: mean (range) | 95% interval | laps, crashes | wall: paper | ours, a run "
-             "| transitions |", "|" + "---|" * 12]
+             "unseen, best model: mean (range) | 95% interval | unseen, last model: mean "
+             "(range) | laps, crashes | wall: paper | ours, a run | transitions |",
+             "|" + "---|" * 13]
     for sweep, params, name, paper_best, paper_wall in ROWS:
         trials = [t for t in read(sweep) if t["params"] == params]
         if not trials:
             lines.append(f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | none finished | "
-                         f"{paper_best} | | | | | | {paper_wall} | | |")
+                         f"{paper_best} | | | | | | | {paper_wall} | | |")
             continue
 
         def column(key: str) -> list[float]:
             return [float(t[key]) for t in trials]  # noqa: B023 - used at once
 
         transitions = column("transitions")
+        if kept_best(trials):
+            best, ci, last = (spread(column("eval_mean")), interval(column("eval_mean")),
+                              spread(column("last_mean")))
+        else:  # a sweep made before validation scored the last model only
+            best, ci, last = "not kept (run before validation)", "", spread(column("eval_mean"))
         lines.append(
             f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | {len(trials)} | "
-            f"{paper_best} | {spread(column('best'))} | {np.mean(column('final_ma10')):.1f} | "
-            f"{spread(column('eval_mean'))} | {interval(column('eval_mean'))} | "
+            f"{paper_best} | {spread(column('best'))}{milestones(trials)} | "
+            f"{np.mean(column('final_ma10')):.1f} | "
+            f"{best} | {ci} | {last} | "
             f"{np.mean(column('lap_share')):.0%}, {np.mean(column('crash_share')):.0%} | "
             f"{paper_wall} | {minutes(np.mean(column('wall_s')))} | "
             + (f"{np.mean(transitions):,.0f}" if max(transitions) > 0 else "") + " |")
@@ -143,28 +163,29 @@ def table() -> str:
             lines.append(
                 f"| stable-baselines3 {algo.upper()}, {int(mine[0]['steps']):,} steps | "
                 f"`python docs/sb3_baselines.py` | {len(mine)} | | | | {spread(values)} | "
-                f"{interval(values)} | {np.mean([float(r['lap_share']) for r in mine]):.0%}, "
+                f"{interval(values)} | | {np.mean([float(r['lap_share']) for r in mine]):.0%}, "
                 f"{np.mean([float(r['crash_share']) for r in mine]):.0%} | | "
                 f"{minutes(np.mean([float(r['train_wall_s']) for r in mine]))} | "
                 f"{int(mine[0]['steps']):,} |")
     return "\n".join(lines)
 
 
-HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=300",
+HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=300", "run.episodes=200",
             "run.episodes=1000", "run.episodes=350")
 """The README's rows: the headline setting of each experiment."""
 
 
 def readme_table(pursuit: float) -> str:
     """The README's short table: the headline rows, as shares of the pursuit driver."""
-    lines = ["| setup | seeds | unseen tracks: mean (lowest to highest seed) | share of "
-             "pursuit | laps | a run |", "|---|---|---|---|---|---|"]
+    lines = ["| setup | seeds | model | unseen tracks: mean (lowest to highest seed) | "
+             "share of pursuit | laps | a run |", "|---|---|---|---|---|---|---|"]
     for sweep, params, name, _, _ in ROWS:
         trials = [t for t in read(sweep) if t["params"] == params]
         if params not in HEADLINE or not trials:
             continue
         values = np.array([float(t["eval_mean"]) for t in trials])
-        lines.append(f"| {name} (`configs/sweeps/{sweep}.toml`) | {len(trials)} | "
+        model = "best by validation" if kept_best(trials) else "last (run before validation)"
+        lines.append(f"| {name} (`configs/sweeps/{sweep}.toml`) | {len(trials)} | {model} | "
                      f"{spread(list(values))} | {values.min() / pursuit:.2f} to "
                      f"{values.max() / pursuit:.2f} | "
                      f"{np.mean([float(t['lap_share']) for t in trials]):.0%} | "

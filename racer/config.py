@@ -17,6 +17,8 @@ from typing import Any
 from racer.car.params import CarParams
 from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
+
+UPDATES_PER = ("car_step", "tick")
 from racer.reward import REWARDS
 
 
@@ -127,8 +129,19 @@ class TD3Config:
     """Transitions of uniformly random actions before the actor drives."""
     learning_starts: int = 1000
     """Transitions stored before the first gradient update."""
-    updates_per_tick: float = 1.0
-    """Gradient updates per tick of the world (all cars' transitions together)."""
+    updates: float = 1.0
+    """Gradient updates per ``updates_per``: the update-to-data ratio."""
+    updates_per: str = "car_step"
+    """What ``updates`` counts per: "car_step", every car's transition (the paper's app
+    updates inside its loop over the cars: 5 cars, 5 updates a tick), or "tick", one tick
+    of the world whatever its number of cars (racer before 2026-12; older files'
+    ``updates_per_tick = x`` reads as updates = x, updates_per = "tick")."""
+    tanh_penalty: float = 0.0
+    """Added to the actor's loss times the mean square of its pre-tanh outputs: keeps the
+    actor off tanh's flat tails, where its gradient vanishes and it stays stuck."""
+    min_episode_updates: int = 0
+    """At least this many gradient updates per episode: an episode cut short by a crash
+    makes up the rest at its end."""
     reward: str = "progress"
     """Reward that drives learning: paper, progress or checkpoints (racer/reward.py)."""
     crash_penalty: float = 5.0
@@ -141,14 +154,15 @@ class TD3Config:
             _require(source, f"td3.{key}", getattr(self, key) >= low, f"a whole number >= {low}")
 
         for key, low in (("cars", 1), ("batch_size", 1), ("policy_delay", 1),
-                         ("per_beta_steps", 1), ("warmup", 0), ("learning_starts", 1)):
+                         ("per_beta_steps", 1), ("warmup", 0), ("learning_starts", 1),
+                         ("min_episode_updates", 0)):
             whole(key, low)
         _require(source, "td3.memory", self.memory >= self.batch_size,
                  "a whole number >= batch_size")
         for key in ("actor_lr", "critic_lr", "tau", "per_alpha", "per_epsilon", "ou_dt"):
             _require(source, f"td3.{key}", getattr(self, key) > 0, "a number > 0")
         for key in ("ou_theta", "ou_sigma", "target_noise", "target_noise_clip",
-                    "updates_per_tick", "crash_penalty"):
+                    "updates", "crash_penalty", "tanh_penalty"):
             _require(source, f"td3.{key}", getattr(self, key) >= 0, "a number >= 0")
         _require(source, "td3.gamma", 0 <= self.gamma < 1, "a number in [0, 1)")
         _require(source, "td3.tau", self.tau <= 1, "a number in (0, 1]")
@@ -156,6 +170,8 @@ class TD3Config:
         _require(source, "td3.target_update", self.target_update in ("soft", "hard"),
                  "soft or hard")
         _require(source, "td3.noise", self.noise in ("ou", "gaussian"), "ou or gaussian")
+        _require(source, "td3.updates_per", self.updates_per in UPDATES_PER,
+                 " or ".join(UPDATES_PER))
         _require(source, "td3.reward", self.reward in REWARDS, ", ".join(REWARDS))
         for key in ("actor_hidden", "critic_hidden"):
             _require(source, f"td3.{key}", len(getattr(self, key)) >= 1
@@ -251,6 +267,8 @@ def config_from_dict(data: dict, source: str = "config") -> Config:
             raise ConfigError(f"{source}: {name} must be a table [{name}]")
         if name == "run":
             table = _renamed(table, source, old="agent", new="brain")
+        if name == "td3" and "updates_per_tick" in table:
+            table = _per_tick(table, source)
         built[name] = _section(f.default_factory, table, source, name)
     return Config(**built).check(source)
 
@@ -262,6 +280,15 @@ def _renamed(table: dict, source: str, old: str, new: str) -> dict:
     if new in table:
         raise ConfigError(f"{source}: run.{old} and run.{new} are one setting; keep run.{new}")
     return {(new if k == old else k): v for k, v in table.items()}
+
+
+def _per_tick(table: dict, source: str) -> dict:
+    """[td3] of an older file: updates_per_tick = x is updates = x per tick."""
+    if "updates" in table or "updates_per" in table:
+        raise ConfigError(f"{source}: td3.updates_per_tick is td3.updates with "
+                          'td3.updates_per = "tick"; keep those two')
+    rest = {k: v for k, v in table.items() if k != "updates_per_tick"}
+    return {**rest, "updates": table["updates_per_tick"], "updates_per": "tick"}
 
 
 def _section(cls: type, table: dict, source: str, name: str) -> Any:

@@ -44,6 +44,9 @@ def test_the_paper_preset_is_the_papers_setup():
     ("[tea]\nsugar = 2\n", "unknown table [tea]"),
     ("[car]\nmax_speed = 0\n", "max_speed"),
     ("[run]\nagent = 'td3'\nbrain = 'ea'\n", "run.agent and run.brain are one setting"),
+    ("[td3]\nupdates_per = 'episode'\n", "car_step or tick"),
+    ("[td3]\nupdates_per_tick = 2\nupdates = 1\n", "keep those two"),
+    ("[td3]\ntanh_penalty = -1\n", "td3.tanh_penalty"),
 ])
 def test_bad_values_name_the_file_the_key_and_what_is_allowed(tmp_path, text, needle):
     path = tmp_path / "bad.toml"
@@ -64,6 +67,14 @@ def test_the_old_key_run_agent_reads_as_run_brain(tmp_path):
     path = tmp_path / "old.toml"
     path.write_text("[run]\nagent = 'td3'\n")
     assert load_config(path).run.brain == "td3"
+
+
+def test_the_old_key_updates_per_tick_reads_as_updates_per_tick(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text("[td3]\nupdates_per_tick = 2.0\n")
+    td3 = load_config(path).td3
+    assert (td3.updates, td3.updates_per) == (2.0, "tick")
+    assert Config().td3.updates_per == "car_step"  # one update per car a tick: the paper's
 
 
 def test_train_names_the_brains_that_train_for_an_unknown_one(tmp_path, capsys):

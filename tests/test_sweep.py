@@ -62,9 +62,12 @@ base = {json.dumps(str(BASE))}
 seeds = [3, 4]
 eval_tracks = 2
 retries = 1
+milestones = [1]
 [grid]
 "run.track" = ["", {json.dumps(str(bad_track))}]
 "run.generations" = [2]
+"run.validate_every" = [1]
+"run.validation_tracks" = [2]
 "evolution.population" = [6]
 "evolution.tracks_per_generation" = [2]
 """)
@@ -82,6 +85,15 @@ retries = 1
     for name in ("summary.csv", "summary.md", "curves.png"):
         assert (out / name).is_file()
     assert (out / "summary.csv").read_text().count("\n") == 3
+    # Each row: the best model's eval beside the last's, the best validation and when.
+    import csv
+
+    with open(out / "summary.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        assert float(row["best_by_1"]) <= float(row["best"])
+        assert row["last_mean"] and row["last_crash_share"] and row["best_val"]
+        assert row["best_at"] in ("0", "1")
 
     # A trial is exactly the run racer train makes with its settings and seed.
     trial = out / "runs" / "setting0-seed4"
@@ -89,6 +101,7 @@ retries = 1
     settings = tmp_path / "settings.toml"
     config = load_config(BASE).with_overrides("evolution", population=6,
                                                tracks_per_generation=2)
+    config = config.with_overrides("run", validate_every=1, validation_tracks=2)
     settings.write_text(config_to_toml(config))
     assert main(["train", "--config", str(settings), "--seed", "4", "--generations", "2",
                  "--out", str(direct), "--quiet"]) == 0

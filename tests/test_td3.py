@@ -168,6 +168,51 @@ def test_n_cars_share_one_memory_and_each_has_its_own_noise():
     assert len({tuple(row) for row in brain.noise.x.round(6)}) == 4
 
 
+@pytest.mark.parametrize("per,expected", [("car_step", 3 * 5), ("tick", 5)])
+def test_updates_count_per_car_step_or_per_tick(per, expected):
+    """5 ticks of 3 live cars: 15 car-steps, 5 ticks (the memory is ready from the start)."""
+    from racer.track import generate_track
+    from racer.world import World
+
+    brain = TD3Brain(replace(SMALL, cars=3, learning_starts=1, batch_size=1, updates=1.0,
+                             updates_per=per), seed=0)
+    world = World(generate_track(2), 3)
+    brain.start(world)
+    brain.learner.memory.add(*(np.zeros((1, k), np.float32) for k in (6, 2)),
+                             np.zeros(1, np.float32), np.zeros((1, 6), np.float32),
+                             np.zeros(1, np.float32))
+    obs = world.observe()
+    for _ in range(5):
+        actions = brain.act(obs)
+        result = world.step(np.zeros((3, 2)) + [0.0, 0.1])  # slow and straight: all live
+        brain.observe(obs, actions, result)
+        obs = result.obs
+    assert world.alive.all() and brain.learner.critic_updates == expected
+
+
+def test_an_episode_cut_short_makes_up_its_minimum_of_updates():
+    from racer.track import generate_track
+    from racer.training import Session
+
+    brain = TD3Brain(replace(SMALL, min_episode_updates=50), seed=0)
+    Session(brain, seed=0, track=generate_track(2), max_ticks=20).run(2)
+    assert brain.learner.critic_updates >= 100  # 20 ticks each, 50 updates each at least
+
+
+def test_the_tanh_penalty_pulls_a_saturated_actor_back():
+    """An actor whose outputs sit deep in tanh's tail, a critic that wants them there: with
+    the penalty the pre-activations shrink, without it they barely move."""
+    def pre_after(penalty: float) -> float:
+        learner = filled(replace(SMALL, tanh_penalty=penalty, policy_delay=1, actor_lr=1e-2))
+        with torch.no_grad():
+            learner.actor[-2].bias.fill_(6.0)
+        for _ in range(50):
+            learner.update()
+        with torch.no_grad():
+            return float(learner.actor[:-1](torch.rand(64, 6)).mean())
+    assert pre_after(0.1) < pre_after(0.0) - 1.0
+
+
 def _actor_score_before_and_after(seed: int, updates: int = 4000) -> tuple[int, int]:
     """The checkpoints the noiseless actor reaches in 200 ticks on track 3, untrained and
     after training there (8 cars, one memory) until ``updates`` critic updates."""
@@ -177,7 +222,7 @@ def _actor_score_before_and_after(seed: int, updates: int = 4000) -> tuple[int, 
 
     track = generate_track(3)
     config = replace(TD3Config(), cars=8, batch_size=128, warmup=300, learning_starts=300,
-                     updates_per_tick=4, actor_lr=5e-4, critic_lr=5e-4)
+                     updates=4, updates_per="tick", actor_lr=5e-4, critic_lr=5e-4)
     brain = TD3Brain(config, seed=seed)
     actor = ActorBrain(brain.learner.actor, brain.params)  # drives the live weights
     before = evaluate(actor, [track], max_ticks=200)["scores"][0]

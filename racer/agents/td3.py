@@ -142,7 +142,10 @@ class TD3:
         self.memory.update_priorities(b.indices, (q[0] - target).detach().abs().numpy()[:, 0])
 
         if self.critic_updates % c.policy_delay == 0:
-            actor_loss = -self.critics(obs, self.actor(obs))[0].mean()  # ascend Q1
+            pre = self.actor[:-1](obs)  # the actor before its tanh
+            actor_loss = -self.critics(obs, torch.tanh(pre))[0].mean()  # ascend Q1
+            if c.tanh_penalty:
+                actor_loss = actor_loss + c.tanh_penalty * (pre**2).mean()
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_opt.step()
@@ -198,11 +201,13 @@ class TD3Brain(Brain):
         self._update_credit = 0.0
         self.reward = Reward(config.reward, config.crash_penalty, self.params.top_speed)
         self._last: np.ndarray | None = None
+        self._episode_updates = 0
 
     def start(self, world) -> None:
         self.world = world
         self.noise.reset()
         self.reward.start(world)
+        self._episode_updates = 0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.transitions < self.config.warmup:
@@ -220,13 +225,22 @@ class TD3Brain(Brain):
                                     reward[live], result.obs[live],
                                     result.crashed[live].astype(np.float32))
             self.transitions += int(live.sum())
-        if len(self.learner.memory) >= max(self.config.learning_starts, self.config.batch_size):
-            self._update_credit += self.config.updates_per_tick
+        if self._can_learn():
+            steps = int(live.sum()) if self.config.updates_per == "car_step" else 1
+            self._update_credit += self.config.updates * steps
             while self._update_credit >= 1.0:
                 self.learner.update()
+                self._episode_updates += 1
                 self._update_credit -= 1.0
 
+    def _can_learn(self) -> bool:
+        return len(self.learner.memory) >= max(self.config.learning_starts,
+                                               self.config.batch_size)
+
     def finish(self, world) -> dict[str, float]:
+        if self._can_learn():
+            for _ in range(self.config.min_episode_updates - self._episode_updates):
+                self.learner.update()
         self.episode += 1
         return {"transitions": self.transitions, "updates": self.learner.critic_updates}
 

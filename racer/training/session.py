@@ -116,6 +116,7 @@ class Session:
 
     def _end(self) -> dict | None:
         world = self.world
+        extra = self.brain.finish(world)  # its time counts: breeding, TD3's updates
         self._rounds.append({
             "score": world.score.copy(),
             "alive": int(world.alive.sum()),
@@ -123,7 +124,6 @@ class Session:
             "car_steps": self._car_steps,
             "track_seed": -1 if self.fixed_track else world.track.seed,
         })
-        extra = self.brain.finish(world)
         self._obs = None
         if extra is None:  # the brain races another track before this generation ends
             self.round += 1

@@ -9,6 +9,7 @@ A spec, TOML::
     seeds = [0, 1, 2, 3, 4]     # run seeds: one trial per setting and seed
     eval_tracks = 30            # racer eval's tracks, seeds 0..29, never trained on
     retries = 1                 # a failing trial runs again up to this many times
+    milestones = [200]          # optional: also the best score by generation / episode 200
     [grid]                      # optional; every combination is a setting
     "evolution.tracks_per_generation" = [1, 8]
     "run.generations" = [50, 200]
@@ -33,10 +34,15 @@ from racer.files import atomic_write_text, read_text
 from racer.training.history import History, moving_average
 from racer.training.train import settled
 
-SWEEP_KEYS = {"base": str, "seeds": list, "eval_tracks": int, "retries": int}
+SWEEP_KEYS = {"base": str, "seeds": list, "eval_tracks": int, "retries": int,
+              "milestones": list}
 SUMMARY_COLUMNS = ("setting", "params", "seed", "best", "final_ma10", "eval_mean",
-                   "eval_median", "lap_share", "crash_share", "transitions", "wall_s")
-"""summary.csv's columns, one row per finished trial."""
+                   "eval_median", "lap_share", "crash_share", "last_mean", "last_crash_share",
+                   "best_val", "best_at", "transitions", "wall_s")
+"""eval_*, lap_share, crash_share: the model racer eval uses (the best by validation when
+the run validated); last_*: the model of the last generation or episode; best_val and
+best_at: the best validation mean and the generation / episode (from 0) it came at. A spec
+with milestones adds best_by_<m>, the best score in the first m generations / episodes."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +56,12 @@ class Spec:
     eval_tracks: int = 30
     retries: int = 1
     settings: tuple[dict[str, Any], ...] = field(default_factory=lambda: ({},))
+    milestones: tuple[int, ...] = ()
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """summary.csv's columns: SUMMARY_COLUMNS and one per milestone."""
+        return SUMMARY_COLUMNS + tuple(f"best_by_{m}" for m in self.milestones)
 
     def config(self, setting: int, seed: int) -> Config:
         """The full config of the trial of ``settings[setting]`` and ``seed``, checked."""
@@ -101,6 +113,10 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
                             for s in seeds) or len(set(seeds)) != len(seeds):
         raise ConfigError(f"{source}: sweep.seeds = {seeds!r}; allowed: a list of distinct "
                           "whole numbers in [0, 2**31)")
+    milestones = sweep.get("milestones", [])
+    if not all(isinstance(m, int) and not isinstance(m, bool) and m >= 1 for m in milestones):
+        raise ConfigError(f"{source}: sweep.milestones = {milestones!r}; allowed: a list of "
+                          "whole numbers >= 1")
     for key, low in (("eval_tracks", 1), ("retries", 0)):
         if sweep.get(key, low) < low:
             raise ConfigError(f"{source}: sweep.{key} = {sweep[key]}; allowed: a whole "
@@ -108,7 +124,7 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
     base = _base(Path(path), sweep["base"], source)
     settings = _settings(grid, source)
     spec = Spec(source, base, tuple(seeds), sweep.get("eval_tracks", 30),
-                sweep.get("retries", 1), settings)
+                sweep.get("retries", 1), settings, tuple(milestones))
     for setting in range(len(settings)):
         spec.config(setting, seeds[0])
     return spec
@@ -149,19 +165,29 @@ def _settings(grid: dict, source: str) -> tuple[dict[str, Any], ...]:
 
 
 def trial_row(spec: Spec, setting: int, seed: int, history: History, result: dict,
-              wall_s: float) -> dict:
-    """summary.csv's row of one finished trial: from its history, its eval result and its
-    wall time (training and evaluation)."""
+              wall_s: float, last: dict | None = None) -> dict:
+    """summary.csv's row of one finished trial: from its history, the eval results of its
+    model and of its last model (``last``; the same model when None) and its wall time
+    (training and evaluation)."""
     maxima = history.column("max")
     rows = history.rows
+    last = last or result
+    validation = history.column("val_mean") if "val_mean" in history.columns else np.array([])
+    validated = ~np.isnan(validation)
+    best_at = (int(history.column("index")[np.flatnonzero(validated)[
+        np.argmax(validation[validated])]]) if validated.any() else "")
     return {
         "setting": setting, "params": _label(spec.settings[setting]), "seed": seed,
         "best": round(float(maxima.max()), 3),
         "final_ma10": round(float(moving_average(maxima)[-1]), 3),
         "eval_mean": result["mean"], "eval_median": result["median"],
         "lap_share": result["lap_share"], "crash_share": result["crash_share"],
+        "last_mean": last["mean"], "last_crash_share": last["crash_share"],
+        "best_val": round(float(validation[validated].max()), 3) if validated.any() else "",
+        "best_at": best_at,
         "transitions": int(rows[-1].get("transitions", 0)),
         "wall_s": round(wall_s, 1),
+        **{f"best_by_{m}": round(float(maxima[:m].max()), 3) for m in spec.milestones},
     }
 
 
@@ -197,7 +223,7 @@ def write_report(spec: Spec, out: Path, rows: list[dict], histories: dict[int, l
     """summary.csv, summary.md and curves.png in ``out``; returns settings_summary."""
     rows = sorted(rows, key=lambda r: (r["setting"], r["seed"]))
     text = io.StringIO()
-    writer = csv.DictWriter(text, SUMMARY_COLUMNS, lineterminator="\n")
+    writer = csv.DictWriter(text, spec.columns, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     atomic_write_text(out / "summary.csv", text.getvalue())

@@ -52,9 +52,13 @@ def run_trial(params: dict, spec: Spec, out: str) -> dict:
                 shutil.rmtree(path)  # a failed or foreign attempt: start clean
             run = train.start(config, path)
         train.go(run)
-        result = evaluate(registry.load_brain(path), evaluation_tracks(spec.eval_tracks))
+        tracks = evaluation_tracks(spec.eval_tracks)
+        result = evaluate(registry.load_brain(path), tracks)
+        final = registry.model_path(path, final=True)
+        last = (None if final == registry.model_path(path)
+                else evaluate(registry.load_brain(path, final=True), tracks))
         row = trial_row(spec, setting, seed, run.session.history, result,
-                        time.perf_counter() - started)
+                        time.perf_counter() - started, last)
     except BaseException:
         failed = records / f"{name}.failed"
         count = int(failed.read_text() or 0) if failed.is_file() else 0
