@@ -32,8 +32,10 @@ ROWS = (
     ("ea_default_long", "run.generations=200", "EA, default, 200 gen.", "", ""),
     ("ea_default_long", "run.generations=1000", "EA, default, 1000 gen.", "", ""),
     ("td3_paper", "run.episodes=1000", "TD3, paper setup, 1 car, 1000 ep.", "88", "4 h 12 min"),
-    ("td3_default", "run.episodes=300", "TD3, default, 1 car, 300 ep.", "", ""),
-    ("ddpg_default", "run.episodes=300", "DDPG, default, 1 car, 300 ep.", "", ""),
+    ("td3_before", "run.episodes=300 td3.tanh_penalty=0.0 td3.min_episode_updates=0 "
+     "run.validation_tracks=10", "TD3, racer's default before issue 11, 1 car, 300 ep.", "", ""),
+    ("td3_default", "run.episodes=200", "TD3, default, 1 car, 200 ep.", "", ""),
+    ("ddpg_default", "run.episodes=200", "DDPG, default, 1 car, 200 ep.", "", ""),
     ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, 350 ep.", "81", "13 h 22 min"),
 )
 """The report's rows: which sweep and setting, and the paper's figures beside ours."""
@@ -170,7 +172,7 @@ def table() -> str:
     return "\n".join(lines)
 
 
-HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=300", "run.episodes=200",
+HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=200",
             "run.episodes=1000", "run.episodes=350")
 """The README's rows: the headline setting of each experiment."""
 

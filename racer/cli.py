@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--config", metavar="TOML",
                        help="settings (default: configs/ea.toml's, built in)")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
-    train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default 1000)")
+    train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default 200)")
     train.add_argument("--cars", type=int,
                        help="cars (EA: the population, 40; TD3 / DDPG: cars sharing a memory, 1)")
     train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")

@@ -136,12 +136,14 @@ class TD3Config:
     updates inside its loop over the cars: 5 cars, 5 updates a tick), or "tick", one tick
     of the world whatever its number of cars (racer before 2026-12; older files'
     ``updates_per_tick = x`` reads as updates = x, updates_per = "tick")."""
-    tanh_penalty: float = 0.0
+    tanh_penalty: float = 0.01
     """Added to the actor's loss times the mean square of its pre-tanh outputs: keeps the
-    actor off tanh's flat tails, where its gradient vanishes and it stays stuck."""
-    min_episode_updates: int = 0
+    actor off tanh's flat tails, where its gradient vanishes and it stays stuck (0: none,
+    the paper)."""
+    min_episode_updates: int = 1000
     """At least this many gradient updates per episode: an episode cut short by a crash
-    makes up the rest at its end."""
+    makes up the rest at its end, so that a learner whose car crashes at once still learns
+    (0: none, the paper)."""
     reward: str = "progress"
     """Reward that drives learning: paper, progress or checkpoints (racer/reward.py)."""
     crash_penalty: float = 5.0
@@ -194,14 +196,14 @@ class RunConfig:
     """Seeds every track, network and mutation of the run: the same seed, the same run."""
     generations: int = 1000
     """EA: generations to run."""
-    episodes: int = 1000
+    episodes: int = 200
     """TD3 / DDPG: episodes to run."""
     max_ticks: int = 1200
     """Ticks per generation or episode (40 a second: 1200 = 30 s)."""
     validate_every: int = 10
     """Every this many generations or episodes, score the current model (one car, 30 s a
     track) on the validation tracks; the best so far is kept as best.npz / best.pt. 0: never."""
-    validation_tracks: int = 10
+    validation_tracks: int = 20
     """Validation tracks: seeds 2**29 .. 2**29 + n - 1, neither trained on nor racer eval's."""
     track: str = ""
     """A track file (JSON or gates CSV) to train on every time; empty: a fresh seeded track

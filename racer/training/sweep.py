@@ -38,10 +38,12 @@ SWEEP_KEYS = {"base": str, "seeds": list, "eval_tracks": int, "retries": int,
               "milestones": list}
 SUMMARY_COLUMNS = ("setting", "params", "seed", "best", "final_ma10", "eval_mean",
                    "eval_median", "lap_share", "crash_share", "last_mean", "last_crash_share",
-                   "best_val", "best_at", "transitions", "wall_s")
+                   "best_val", "best_at", "transitions", "wall_s", "cpu_s")
 """eval_*, lap_share, crash_share: the model racer eval uses (the best by validation when
 the run validated); last_*: the model of the last generation or episode; best_val and
 best_at: the best validation mean and the generation / episode (from 0) it came at. A spec
+wall_s and cpu_s: the trial's wall and CPU time (its process's, threads included: on a
+busy machine the wall time grows, the CPU time does not). A spec
 with milestones adds best_by_<m>, the best score in the first m generations / episodes."""
 
 
@@ -165,7 +167,7 @@ def _settings(grid: dict, source: str) -> tuple[dict[str, Any], ...]:
 
 
 def trial_row(spec: Spec, setting: int, seed: int, history: History, result: dict,
-              wall_s: float, last: dict | None = None) -> dict:
+              wall_s: float, last: dict | None = None, cpu_s: float = float("nan")) -> dict:
     """summary.csv's row of one finished trial: from its history, the eval results of its
     model and of its last model (``last``; the same model when None) and its wall time
     (training and evaluation)."""
@@ -186,7 +188,7 @@ def trial_row(spec: Spec, setting: int, seed: int, history: History, result: dic
         "best_val": round(float(validation[validated].max()), 3) if validated.any() else "",
         "best_at": best_at,
         "transitions": int(rows[-1].get("transitions", 0)),
-        "wall_s": round(wall_s, 1),
+        "wall_s": round(wall_s, 1), "cpu_s": round(cpu_s, 1),
         **{f"best_by_{m}": round(float(maxima[:m].max()), 3) for m in spec.milestones},
     }
 

@@ -42,7 +42,7 @@ def run_trial(params: dict, spec: Spec, out: str) -> dict:
     records = Path(out) / TRIALS
     records.mkdir(exist_ok=True)
     (records / f"{name}.running").touch()
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     try:
         config = spec.config(setting, seed)
         path = Path(out) / "runs" / name
@@ -58,7 +58,7 @@ def run_trial(params: dict, spec: Spec, out: str) -> dict:
         last = (None if final == registry.model_path(path)
                 else evaluate(registry.load_brain(path, final=True), tracks))
         row = trial_row(spec, setting, seed, run.session.history, result,
-                        time.perf_counter() - started, last)
+                        time.perf_counter() - started, last, time.process_time() - cpu)
     except BaseException:
         failed = records / f"{name}.failed"
         count = int(failed.read_text() or 0) if failed.is_file() else 0
