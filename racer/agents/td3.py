@@ -134,12 +134,17 @@ class TD3:
 
         target = self.target_values(reward, next_obs, done)
         q = self.critics(obs, action)  # (k, B, 1)
-        loss = (weight * (q - target) ** 2).mean(dim=(1, 2)).sum()
+        squared = (q - target) ** 2
+        if c.prioritized:  # importance weights; uniform replay's are all 1
+            squared = squared * weight
+        loss = squared.mean(dim=(1, 2)).sum()
         self.critic_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.critic_opt.step()
         self.critic_updates += 1
-        self.memory.update_priorities(b.indices, (q[0] - target).detach().abs().numpy()[:, 0])
+        if c.prioritized:
+            self.memory.update_priorities(b.indices,
+                                          (q[0] - target).detach().abs().numpy()[:, 0])
 
         if self.critic_updates % c.policy_delay == 0:
             pre = self.actor[:-1](obs)  # the actor before its tanh
