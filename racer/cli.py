@@ -1,7 +1,8 @@
 """The command line: `racer [play]`, `train`, `eval`, `plot`, `sweep`, `bench`. Every command
 has --help.
 
-User errors (RacerError) print one line, `racer: error: ...`, and exit with status 2.
+User errors (RacerError) print one line, `racer: error: ...`, and exit with status 2; so do
+the system's (OSError: a full disk, a read-only file system), naming the file and the reason.
 """
 
 from __future__ import annotations
@@ -22,6 +23,11 @@ def main(argv: list[str] | None = None) -> int:
         return args.run(args)
     except RacerError as error:
         print(f"racer: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        from racer.files import os_reason
+
+        print(f"racer: error: {os_reason(error)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("racer: interrupted", file=sys.stderr)
@@ -63,8 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     play.set_defaults(run=_play)
 
     train = sub.add_parser("train", help="train a brain headless, recording a run directory",
-                           description="Train headless. Ctrl+C stops after the current "
-                           "generation with everything saved; --resume DIR continues it.")
+                           description="Train headless. Ctrl+C (or SIGTERM) stops after the "
+                           "current generation or episode with everything saved; --resume DIR "
+                           "continues it. One live run per directory.")
     _brain_argument(train, [k for k in registry.BRAINS if k.trains],
                     "the brain that learns (default: the config's, else ea; --agent is the "
                     "old name)")
@@ -78,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", metavar="DIR", help="run directory (default runs/AGENT-seedN-TIME)")
     train.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
     train.add_argument("--track", metavar="FILE", help="train on this track JSON or gates CSV")
-    train.add_argument("--force", action="store_true", help="overwrite a run in --out")
+    train.add_argument("--force", action="store_true",
+                       help="delete the run in --out (every file of it) and start afresh")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(run=_train)
 
@@ -156,8 +164,8 @@ def _train(args: argparse.Namespace) -> int:
             _positive(getattr(args, name), name)
     if args.seed is not None and not 0 <= args.seed < 2**31:
         raise RacerError(f"--seed {args.seed}: must be a whole number in [0, 2**31)")
-    if args.resume:
-        if (args.config or args.seed is not None or args.cars or args.out or args.force
+    if args.resume is not None:
+        if (args.config or args.seed is not None or args.cars or args.out is not None or args.force
                 or args.track or args.brain):
             raise RacerError("--resume takes the run's own settings: drop --config, --brain, "
                              "--seed, --cars, --track, --out and --force (--generations or "
@@ -175,30 +183,33 @@ def _train(args: argparse.Namespace) -> int:
                 raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
             table, key = kind.cars
             config = config.with_overrides(table, **{key: args.cars}).check(source)
-        out = args.out or default_run_dir(config.run.brain, config.run.seed)
+        out = default_run_dir(config.run.brain, config.run.seed) if args.out is None else args.out
         run = train.start(config, out, force=args.force)
     return _train_loop(run, args.quiet)
 
 
 def _train_loop(run, quiet: bool) -> int:
-    """racer train's loop: a progress bar, and Ctrl+C stopping after the current unit."""
+    """racer train's loop: a progress bar, and Ctrl+C or SIGTERM stopping after the current
+    unit (a second one stops at once)."""
     import signal
 
     from tqdm import tqdm
 
+    from racer.files import os_reason
     from racer.training import train
 
     session, unit = run.session, run.unit
     stop = {"asked": False}
 
-    def on_interrupt(signum, frame):
+    def on_signal(signum, frame):
         if stop["asked"]:
             raise KeyboardInterrupt
         stop["asked"] = True
-        print(f"\nracer: stopping after this {unit} (Ctrl+C again to stop now)",
+        name = "Ctrl+C" if signum == signal.SIGINT else signal.Signals(signum).name
+        print(f"\nracer: {name}: stopping after this {unit} ({name} again to stop now)",
               file=sys.stderr)
 
-    previous = signal.signal(signal.SIGINT, on_interrupt)
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     bar = tqdm(total=run.total, initial=session.index, disable=quiet, unit=f" {unit}s",
                dynamic_ncols=True, file=sys.stderr)
     column = session.brain.best_column
@@ -213,8 +224,12 @@ def _train_loop(run, quiet: bool) -> int:
 
     try:
         path = train.go(run, on_row, should_stop=lambda: stop["asked"])
+    except OSError as error:
+        raise RacerError(f"{os_reason(error)}; the run up to its last saved {unit} stays in "
+                         f"{run.run_dir.path}: racer train --resume continues it") from None
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
         bar.close()
     rows = session.history.rows
     print(f"{path}: {len(rows)} {unit}s, best {best}, last max {rows[-1]['max']} mean "

@@ -17,9 +17,9 @@ from typing import Any
 from racer.car.params import CarParams
 from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
+from racer.reward import REWARDS
 
 UPDATES_PER = ("car_step", "tick")
-from racer.reward import REWARDS
 
 
 @dataclass(frozen=True)
@@ -269,7 +269,7 @@ def config_from_dict(data: dict, source: str = "config") -> Config:
             raise ConfigError(f"{source}: {name} must be a table [{name}]")
         if name == "run":
             table = _renamed(table, source, old="agent", new="brain")
-        if name == "td3" and "updates_per_tick" in table:
+        if f.default_factory is TD3Config and "updates_per_tick" in table:
             table = _per_tick(table, source)
         built[name] = _section(f.default_factory, table, source, name)
     return Config(**built).check(source)

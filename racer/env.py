@@ -28,14 +28,18 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from racer.car.params import OBS_SIZE, CarParams
-from racer.errors import ActionError, ConfigError
+from racer.errors import ActionError, ConfigError, RacerError
 from racer.reward import REWARDS, Reward
 from racer.track import Track, generate_track
-from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, World
+from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, World, as_actions
 
 ENV_ID = "racer/Race-v0"
 TRACK_SEEDS = 2**30
 """A reset without a seed races the track of a seed drawn from [0, TRACK_SEEDS)."""
+
+
+class ResetNeeded(RacerError, gymnasium.error.ResetNeeded):
+    """step() before the first reset() or after the episode ended, with no reset() since."""
 
 
 def observation_space() -> spaces.Box:
@@ -61,6 +65,7 @@ class _Race:
         self.car = car
         self.world: World | None = None
         self._track_seed: int | None = None  # the seed of the generated track in the world
+        self.ended = False  # the episode terminated or truncated: step() needs a reset()
 
     @property
     def track(self) -> Track | None:
@@ -84,6 +89,7 @@ class _Race:
         else:
             obs = self.world.reset(None if track is self.world.track else track)
         self.reward.start(self.world)
+        self.ended = False
         info = {"track_seed": self._track_seed if self.fixed_track is None else track.seed,
                 "score": 0}
         return obs[0], info
@@ -92,11 +98,14 @@ class _Race:
         """One tick under ``action`` (2,): obs (6,), reward, terminated, truncated, info."""
         world = self.world
         if world is None:
-            raise gymnasium.error.ResetNeeded("call reset() before step()")
-        result = world.step(np.asarray(action, dtype=np.float64).reshape(1, -1))
+            raise ResetNeeded("call reset() before step()")
+        if self.ended:
+            raise ResetNeeded("the episode has ended: call reset() before step()")
+        result = world.step(as_actions(action, (2,), "action").reshape(1, 2))
         reward = self.reward.step(world, result)
         terminated = bool(result.crashed[0])
         truncated = world.tick >= self.max_ticks and not terminated
+        self.ended = terminated or truncated
         info = {"score": int(world.score[0]), "gained": int(result.gained[0]),
                 "tick": world.tick}
         return result.obs[0], float(reward[0]), terminated, truncated, info
@@ -148,7 +157,8 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     | 0   | steer    | -1  | 1   | full lock right (-1) to full lock left (1) |
     | 1   | throttle | 0   | 1   | coast (0) to full throttle (1)             |
 
-    Finite values outside are clipped; NaN or infinity raises ``ActionError``.
+    Finite values outside are clipped; NaN, infinity or anything but numbers of shape (2,)
+    (a string, a dict, a (2, 2) array) raises ``racer.errors.ActionError``.
 
     ## Observation Space
 
@@ -191,6 +201,9 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     - Truncation: ``max_ticks`` ticks have passed without a crash (1200 = 30 s by default,
       as in the paper). The environment truncates itself: it is registered with
       ``max_episode_steps=None``.
+
+    After either, ``step()`` raises ``racer.env.ResetNeeded`` (a gymnasium ResetNeeded and a
+    RacerError) until ``reset()``, as it does before the first ``reset()``.
 
     ## Arguments
 
@@ -272,7 +285,7 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             gymnasium.logger.warn("render() called with no render_mode: set render_mode")
             return None
         if self.world is None:
-            raise gymnasium.error.ResetNeeded("call reset() before render()")
+            raise ResetNeeded("call reset() before render()")
         if self.render_mode == "human":
             self._show()
             return None
@@ -372,10 +385,7 @@ class RaceVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
         n = self.num_envs
-        actions = np.asarray(actions, dtype=np.float64)
-        if actions.shape != (n, 2):
-            raise ActionError(f"actions: shape {actions.shape}; expected ({n}, 2): steer, "
-                              "throttle")
+        actions = as_actions(actions, (n, 2), "actions")
         finite = np.isfinite(actions).all(axis=1)
         if not finite.all():
             row = int(np.argmin(finite))
@@ -400,7 +410,7 @@ class RaceVectorEnv(VectorEnv):
         if self.render_mode is None:
             return None
         if any(world is None for world in self.worlds):
-            raise gymnasium.error.ResetNeeded("call reset() before render()")
+            raise ResetNeeded("call reset() before render()")
         if self._renderer is None:
             self._renderer = _frame_renderer(visible=False, slots=self.num_envs)
         return tuple(self._renderer.frame(world, slot=i)

@@ -5,8 +5,10 @@ faults all become a one-line RacerError naming the file."""
 from __future__ import annotations
 
 import os
+import re
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from racer.errors import RacerError
@@ -22,9 +24,40 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[str], None],
     try:
         write(str(temp))
         os.replace(temp, path)
+    except OSError as e:  # the file meant, not the temp file, names the fault
+        temp.unlink(missing_ok=True)
+        raise OSError(e.errno, e.strerror or short_reason(e), str(path)) from e
     except BaseException:
         temp.unlink(missing_ok=True)
         raise
+
+
+TEMP_NAME = re.compile(r"\.(?P<name>.+)\.(?P<pid>\d+)\.[0-9a-f]{8}(\.[^.]+)?")
+"""The name of atomic_write's temp files: .NAME.PID.HEX8SUFFIX (a killed write leaves one)."""
+
+
+def temp_of(name: str) -> tuple[str, int] | None:
+    """(the file it was for, the writer's pid) when ``name`` is an atomic_write temp file."""
+    match = TEMP_NAME.fullmatch(name)
+    return (match["name"], int(match["pid"])) if match else None
+
+
+@contextmanager
+def naming(path: str | os.PathLike[str]) -> Iterator[None]:
+    """An OSError raised in the block that names no file (a full disk on write, say) names
+    path."""
+    try:
+        yield
+    except OSError as e:
+        if e.filename is not None:
+            raise
+        raise OSError(e.errno, e.strerror or short_reason(e), str(path)) from e
+
+
+def os_reason(error: OSError) -> str:
+    """An OSError as one line: the file it names and the system's reason."""
+    reason = error.strerror or short_reason(error)
+    return f"{error.filename}: {reason}" if error.filename is not None else reason
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str, sync: bool = False) -> None:

@@ -18,7 +18,7 @@ and stays out until ``reset``. Same track, same actions: same rollout, bit for b
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -162,6 +162,25 @@ def rank(score: np.ndarray, distance: np.ndarray) -> np.ndarray:
     """Indices of cars, best first: more checkpoints first; ties go to the car closer to
     its next checkpoint; remaining ties to the lower index."""
     return np.lexsort((np.arange(len(score)), distance, -np.asarray(score)))
+
+
+def as_actions(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """Actions a user passed (the gymnasium env's) as float64 numbers of ``shape``;
+    ActionError for a string, a dict, an object, a ragged list or another shape, the message
+    giving the shape as passed. (World.step, on the hot path, only converts and checks the
+    shape.)"""
+    expected = f"expected numbers of shape {shape}: steer, throttle"
+    try:
+        array = None if isinstance(value, str | bytes | dict) else np.asarray(value)
+    except (TypeError, ValueError):  # a ragged list, say
+        array = None
+    if array is None or array.dtype.kind not in "biuf":
+        given = "" if array is None or array.ndim == 0 else f" of shape {array.shape}"
+        raise ActionError(f"{name}: {type(value).__name__} value{given}, not numbers; "
+                          f"{expected}")
+    if array.shape != shape:
+        raise ActionError(f"{name}: shape {array.shape}; {expected}")
+    return array.astype(np.float64)
 
 
 def _raise_bad_action(actions: np.ndarray, row: int) -> None:

@@ -19,8 +19,8 @@ from gymnasium.vector import AutoresetMode
 
 from racer.agents.pursuit import PursuitController
 from racer.car.params import CarParams
-from racer.env import ENV_ID, RaceEnv, RaceVectorEnv
-from racer.errors import ActionError, ConfigError
+from racer.env import ENV_ID, RaceEnv, RaceVectorEnv, ResetNeeded
+from racer.errors import ActionError, ConfigError, RacerError
 from racer.reward import SPEED_BONUS
 from racer.track import generate_track
 
@@ -251,6 +251,54 @@ def test_nan_actions_raise_action_error():
         env.step(np.array([np.nan, 1.0], dtype=np.float32))
 
 
+@pytest.mark.parametrize("make", [RaceEnv, lambda **kw: gymnasium.make(ENV_ID, **kw)])
+@pytest.mark.parametrize("max_ticks,action,ended", [(1200, DONUT, "terminated"),
+                                                    (30, STRAIGHT, "truncated")])
+def test_a_step_after_the_episode_ended_raises_until_reset(make, max_ticks, action, ended):
+    env = make(max_ticks=max_ticks)
+    env.reset(seed=2)
+    steps, terminated, truncated, info = drive_until_done(env, action)
+    assert {"terminated": terminated, "truncated": truncated}[ended]
+    with pytest.raises(ResetNeeded, match=r"episode has ended: call reset\(\)") as caught:
+        env.step(action)
+    assert isinstance(caught.value, RacerError)
+    assert isinstance(caught.value, gymnasium.error.ResetNeeded)
+    assert env.unwrapped.world.tick == steps  # the refused step did not tick
+    env.reset(seed=2)
+    assert env.step(STRAIGHT)[4]["tick"] == 1
+
+
+def test_a_step_before_the_first_reset_raises_reset_needed():
+    with pytest.raises(ResetNeeded, match=r"reset\(\) before step\(\)"):
+        RaceEnv().step(STRAIGHT)
+
+
+@pytest.mark.parametrize("action,given", [
+    ("left", "str value, not numbers"),
+    (b"\x00\x01", "bytes value, not numbers"),
+    ({"steer": 0.0, "throttle": 1.0}, "dict value, not numbers"),
+    (object(), "object value, not numbers"),
+    (None, "NoneType value, not numbers"),
+    (["0.5", "1.0"], "list value of shape (2,), not numbers"),
+    ([[0.0], [1.0, 1.0]], "list value, not numbers"),
+    (np.zeros((2, 2)), "shape (2, 2)"),
+    (np.zeros((1, 2)), "shape (1, 2)"),
+    (np.zeros(3), "shape (3,)"),
+    (0.5, "shape ()"),
+])
+def test_actions_that_are_not_two_numbers_raise_action_error(action, given):
+    env = RaceEnv()
+    env.reset(seed=0)
+    with pytest.raises(ActionError) as caught:
+        env.step(action)
+    message = str(caught.value)
+    assert message.startswith(f"action: {given}") and "expected numbers of shape (2,)" in message
+    assert "(1, 4)" not in message
+    assert env.unwrapped.world.tick == 0
+    env.step([0.0, 1])  # a list of numbers is fine
+    assert env.unwrapped.world.tick == 1
+
+
 def test_importing_racer_imports_neither_gymnasium_nor_pyglet():
     code = ("import sys, racer, racer.world, racer.track\n"
             "assert 'gymnasium' not in sys.modules\n"
@@ -409,6 +457,11 @@ def test_vector_env_rejects_bad_actions():
         envs.step(np.zeros((3, 2)))
     with pytest.raises(ActionError, match="row 1"):
         envs.step(np.array([[0.0, 1.0], [np.inf, 1.0]]))
+    with pytest.raises(ActionError, match=r"actions: str value, not numbers; expected "
+                       r"numbers of shape \(2, 2\)"):
+        envs.step("left")
+    with pytest.raises(ActionError, match=r"actions: shape \(4,\)"):
+        envs.step(np.zeros(4))
 
 
 def test_make_vec_returns_the_race_vector_env():

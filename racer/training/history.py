@@ -20,7 +20,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from racer.errors import RacerError
-from racer.files import atomic_write, atomic_write_text, read_text
+from racer.files import atomic_write, atomic_write_text, naming, read_text
 
 LEADING = ("index", "max", "mean")
 WINDOW = 10  # points in the moving averages of plot_history, as in the paper's figures
@@ -192,18 +192,22 @@ class HistoryWriter:
         self._sync()
 
     def _sync(self) -> None:
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        with naming(self.path):
+            self._file.flush()
+            os.fsync(self._file.fileno())
 
     def write(self, row: Mapping[str, float | int]) -> None:
-        """Append one row (keys exactly the columns) and flush it to disk."""
+        """Append one row (keys exactly the columns) and flush it to disk; an OSError (a
+        full disk) names the file."""
         values = self._history._check(row)
-        self._file.write(_line(list(values.values())).encode())
+        with naming(self.path):
+            self._file.write(_line(list(values.values())).encode())
         self._sync()
 
     def close(self) -> None:
         """Close the file; further writes fail."""
-        self._file.close()
+        with naming(self.path):
+            self._file.close()
 
     def __enter__(self) -> HistoryWriter:
         return self

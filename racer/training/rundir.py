@@ -8,16 +8,24 @@
     best.npz       the model of the best validation score so far (history's val_mean), or
     best.pt        best.pt: what racer eval and racer play --load use unless --final
     state.npz      what --resume needs to continue exactly (EA: the whole population)
+    .lock          while a run lives there: its pid and host (racer.training.lock)
 
 After each generation the row goes to history.csv first, then the model and the state,
 each atomically. A run killed at any moment resumes from its last saved state; rows past
 it are dropped and run again, and since every random draw derives from the run seed and
 the index, they come out the same.
+
+A live run holds the directory's .lock (racer.training.lock): a second run there is
+refused. A new run starts only in an empty directory, or with force in one that holds
+nothing but a run's files, which are deleted first: two runs never mix. A start or a
+resume deletes the temp files that a killed atomic write left behind.
 """
 
 from __future__ import annotations
 
+import errno
 import os
+import re
 import shutil
 import time
 from pathlib import Path
@@ -29,11 +37,14 @@ from racer.agents.base import Brain
 from racer.agents.registry import best_file
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
-from racer.files import atomic_write, read_npz
+from racer.files import atomic_write, read_npz, temp_of
 from racer.training.history import History, HistoryWriter, plot_history
+from racer.training.lock import LOCK, RunLock, alive, take
 from racer.training.session import VALIDATION_COLUMN
 
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
+RUN_FILE = re.compile(r"(model|best|history|state|memory)\.[^/]+|config\.toml")
+"""The names of the files a run writes (the registry's model files are a run's too)."""
 
 
 def default_run_dir(brain: str, seed: int, runs: Path = Path("runs")) -> Path:
@@ -45,37 +56,51 @@ class RunDir:
     for appending; None for the window's snapshots, which rewrite it whole)."""
 
     def __init__(self, path: Path, config: Config, writer: HistoryWriter | None = None,
-                 best: float | None = None) -> None:
+                 best: float | None = None, lock: RunLock | None = None) -> None:
         self.path = path
         self.config = config
         self._writer = writer
+        self._lock = lock
         self.best = best
         """The best validation mean so far (the model kept as best.*), None before one."""
 
     @classmethod
     def create(cls, path: str | os.PathLike[str], config: Config, columns: tuple[str, ...],
                force: bool = False) -> RunDir:
-        """A new run directory; an existing run there is kept unless force."""
-        path = Path(path)
+        """A new run in directory path, locked: made when missing; an empty one, or with
+        force one that holds only a run's files (deleted first). RacerError for a live run
+        there, another run without force, or files of anything else."""
+        path = _directory(path)
         if path.exists() and not path.is_dir():
             raise RacerError(f"{path}: exists and is not a directory")
-        if (path / HISTORY).exists() and not force:
-            raise RacerError(f"{path}: holds a run already; --resume it, pick another --out, "
-                             "or --force to overwrite it")
         path.mkdir(parents=True, exist_ok=True)
-        models = registry.model_files()
-        for name in {STATE, FIGURE, *models, *map(best_file, models)}:
-            (path / name).unlink(missing_ok=True)  # nothing of an older run mixes in
-        write_config(config, path / CONFIG)
-        writer = HistoryWriter(path / HISTORY, columns, overwrite=True)
-        return cls(path, config, writer)
+        lock = take(path)
+        try:
+            _delete_dead_temps(path)
+            _empty(path, force)
+            write_config(config, path / CONFIG)
+            writer = HistoryWriter(path / HISTORY, columns, overwrite=True)
+        except BaseException:
+            lock.release()
+            raise
+        return cls(path, config, writer, lock=lock)
 
     @classmethod
     def resume(cls, path: str | os.PathLike[str]) -> tuple[RunDir, History, dict]:
-        """Reopen a run: (run dir, the history up to the saved state, the saved state)."""
-        path = Path(path)
+        """Reopen a run, locked: (run dir, the history up to the saved state, the state)."""
+        path = _directory(path)
         if not path.is_dir():
             raise RacerError(f"{path}: no such run directory")
+        lock = take(path)
+        try:
+            _delete_dead_temps(path)
+            return cls._reopen(path, lock)
+        except BaseException:
+            lock.release()
+            raise
+
+    @classmethod
+    def _reopen(cls, path: Path, lock: RunLock) -> tuple[RunDir, History, dict]:
         for name in (CONFIG, HISTORY, STATE):
             if not (path / name).is_file():
                 raise RacerError(f"{path}: not a run directory that can resume (no {name})")
@@ -93,7 +118,7 @@ class RunDir:
         writer = HistoryWriter(path / HISTORY, history.columns, append=True)
         scores = [r[VALIDATION_COLUMN] for r in history.rows
                   if r.get(VALIDATION_COLUMN) is not None]
-        return cls(path, config, writer, max(scores, default=None)), history, state
+        return cls(path, config, writer, max(scores, default=None), lock), history, state
 
     def record(self, row: dict, brain: Brain) -> None:
         """One finished generation or episode: its row, then the model and the state."""
@@ -136,8 +161,59 @@ class RunDir:
         return cls(path, config).save(brain)
 
     def close(self) -> None:
-        if self._writer is not None:
-            self._writer.close()
+        """Close history.csv and release the lock (again: nothing)."""
+        try:
+            if self._writer is not None:
+                self._writer.close()
+        finally:
+            if self._lock is not None:
+                self._lock.release()
+
+
+def _directory(path: str | os.PathLike[str]) -> Path:
+    """path as a Path; "" (which Path would read as the current directory) is an error."""
+    if os.fspath(path) == "":
+        raise RacerError(f"'': {os.strerror(errno.ENOENT)} (an empty path names no directory)")
+    return Path(path)
+
+
+def _is_run_file(entry: Path) -> bool:
+    """A file a run writes (or a temp file of one, or a lock), never a directory."""
+    name = entry.name
+    temp = temp_of(name)
+    if temp is not None:
+        name = temp[0]
+    if entry.is_dir() and not entry.is_symlink():
+        return False
+    models = registry.model_files()
+    return (name == LOCK or RUN_FILE.fullmatch(name) is not None
+            or name in models or name in map(best_file, models))
+
+
+def _empty(path: Path, force: bool) -> None:
+    """Make sure the locked directory path holds no other run: with force, delete a run's
+    files; RacerError for a run without force, or for files that no run writes."""
+    entries = sorted((p for p in path.iterdir() if p.name != LOCK), key=lambda p: p.name)
+    if not entries:
+        return
+    foreign = [p.name for p in entries if not _is_run_file(p)]
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise RacerError(f"{path}: not empty, and not a run's files ({shown}); pick another "
+                         "--out (--force deletes only a run's files)")
+    if not force:
+        raise RacerError(f"{path}: holds a run already; --resume it, pick another --out, "
+                         "or --force to delete it and start afresh")
+    for entry in entries:
+        entry.unlink(missing_ok=True)
+
+
+def _delete_dead_temps(path: Path) -> None:
+    """Delete the temp files of atomic writes whose process is gone (killed mid-write)."""
+    for entry in path.iterdir():
+        temp = temp_of(entry.name)
+        if temp is not None and not alive(temp[1]) and entry.is_file():
+            entry.unlink(missing_ok=True)
 
 
 def newest_run(runs: Path) -> Path | None:

@@ -5,7 +5,8 @@ generation or episode into it as it ends."""
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,17 +43,30 @@ def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> R
     brain = registry.build(config)
     run_dir = RunDir.create(out, config, history_columns(brain, config.run.validate_every > 0),
                             force=force)
-    run_dir.save_state(brain.state())  # resumable from the very start
-    return _ready(config, brain, run_dir, None)
+    with _closed_on_error(run_dir):
+        run_dir.save_state(brain.state())  # resumable from the very start
+        return _ready(config, brain, run_dir, None)
 
 
 def resume(path: str | os.PathLike[str], generations: int | None = None,
            episodes: int | None = None) -> Run:
     """The run in ``path``, continuing from its saved state (to a new total when given)."""
     run_dir, history, state = RunDir.resume(path)
-    config = run_dir.config.with_overrides("run", generations=generations, episodes=episodes)
-    run_dir.config = config
-    return _ready(config, registry.resume(config, state, run_dir.path), run_dir, history)
+    with _closed_on_error(run_dir):
+        config = run_dir.config.with_overrides("run", generations=generations,
+                                               episodes=episodes)
+        run_dir.config = config
+        return _ready(config, registry.resume(config, state, run_dir.path), run_dir, history)
+
+
+@contextmanager
+def _closed_on_error(run_dir: RunDir) -> Iterator[None]:
+    """Close run_dir (releasing its lock) when the block fails."""
+    try:
+        yield
+    except BaseException:
+        run_dir.close()
+        raise
 
 
 def _ready(config: Config, brain, run_dir: RunDir, history) -> Run:
@@ -71,7 +85,8 @@ def _ready(config: Config, brain, run_dir: RunDir, history) -> Run:
 def go(run: Run, on_row: Callable[[dict], None] | None = None,
        should_stop: Callable[[], bool] = lambda: False) -> Path:
     """Run to the total (or until should_stop() between two units), recording each row,
-    its model and state; history.png is redrawn now and then and at the end."""
+    its model and state; history.png is redrawn now and then and at the end, and then the
+    directory's lock is released, however the run ends."""
     session, run_dir = run.session, run.run_dir
 
     def record(row: dict) -> None:
@@ -81,10 +96,24 @@ def go(run: Run, on_row: Callable[[dict], None] | None = None,
         if on_row is not None:
             on_row(row)
 
+    failed = True
     try:
         session.run(max(0, run.total - session.index), on_row=record, should_stop=should_stop)
+        failed = False
     finally:
-        run_dir.close()
-        if len(session.history):
-            run_dir.plot(session.history)
+        try:
+            if len(session.history):
+                _plot(run_dir, session, quiet=failed)
+        finally:
+            run_dir.close()  # the lock goes last
     return run_dir.path
+
+
+def _plot(run_dir: RunDir, session: Session, quiet: bool) -> None:
+    """Redraw history.png; quiet: a run that failed (a full disk, say) keeps its own error
+    rather than the figure's."""
+    try:
+        run_dir.plot(session.history)
+    except OSError:
+        if not quiet:
+            raise
