@@ -149,7 +149,7 @@ class TD3Config:
     crash_penalty: float = 5.0
     """Subtracted on a crash by the progress and checkpoints rewards."""
     save_memory: bool = False
-    """Also save the replay memory with the model (memory.npz), for an exact resume."""
+    """Also keep the replay memory in the checkpoint (state.npz), for an exact resume."""
 
     def check(self, source: str) -> None:
         def whole(key: str, low: int) -> None:

@@ -1,5 +1,7 @@
 """Exploration noise for N cars at once: one Ornstein-Uhlenbeck process per car and action,
-or plain Gaussian noise. Both are reset at the start of every episode."""
+or plain Gaussian noise. Both are reset at the start of every episode. Their generator is
+the caller's (TD3Brain's), so its owner saves and restores it; ``state_dict`` holds the rest.
+"""
 
 from __future__ import annotations
 
@@ -26,6 +28,16 @@ class OUNoise:
         self.x += self.theta * (self.mu - self.x) * self.dt + self.sigma * np.sqrt(self.dt) * shock
         return self.x.copy()
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The processes' current values x (N, size)."""
+        return {"x": self.x.copy()}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        x = np.asarray(state["x"], dtype=self.x.dtype)
+        if x.shape != self.x.shape:
+            raise ValueError(f"saved noise has shape {x.shape}, this one {self.x.shape}")
+        self.x[:] = x
+
 
 class GaussianNoise:
     """Independent N(0, sigma^2) each tick."""
@@ -41,3 +53,10 @@ class GaussianNoise:
 
     def sample(self) -> np.ndarray:
         return self.rng.normal(0.0, self.sigma, self.shape)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Nothing: every draw is fresh."""
+        return {}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        pass

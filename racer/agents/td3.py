@@ -10,12 +10,24 @@ DDPG is the same machinery with one critic, no smoothing and d = 1.
 
 Actions live in the actor's tanh space, a in [-1, 1]^2; the car gets steer = a0 and
 throttle = (a1 + 1) / 2.
+
+Resume: ``state()`` is the whole checkpoint, one dict that the run directory writes last and
+atomically as state.npz: the episode about to run, the learner (weights, targets,
+optimizers), every counter (transitions, which also places the warmup, the update credit)
+and every random state (the brain's numpy generator, which the exploration noise draws from,
+the smoothing noise's torch generator, torch's global one, the OU processes), and with
+``save_memory`` the replay memory and its sampling generator. model.pt is what eval drives;
+a kill between it and state.npz leaves it one episode ahead, and the resumed run writes that
+episode again. With ``save_memory`` a resumed run is exact: its history is the uninterrupted
+run's. Without it the memory starts empty, so learning waits for it to refill and the run
+goes on differently (consistently: the counters still match the weights).
 """
 
 from __future__ import annotations
 
 import copy
 import io
+import json
 import os
 from pathlib import Path
 
@@ -34,6 +46,10 @@ from racer.files import atomic_write, read_bytes, read_npz, short_reason
 from racer.reward import Reward
 
 FORMAT = "racer-td3"
+LEARNER = "learner"
+"""state()'s key of the learner, counters and random states: torch.save bytes, as uint8."""
+MEMORY = "memory_"
+"""Prefix of state()'s keys of the replay memory's arrays (with save_memory)."""
 
 
 def mlp(sizes: list[int], out_activation: type[nn.Module] | None = None) -> nn.Sequential:
@@ -250,7 +266,23 @@ class TD3Brain(Brain):
         return {"transitions": self.transitions, "updates": self.learner.critic_updates}
 
     def state(self) -> dict[str, np.ndarray]:
-        return {"index": np.array(self.episode)}
+        """The whole checkpoint (see the module's docstring), as arrays for np.savez."""
+        state = {"index": np.array(self.episode), LEARNER: _to_bytes(self._checkpoint())}
+        if self.config.save_memory:
+            memory = self.learner.memory.state_dict()
+            state.update({MEMORY + key: value for key, value in memory.items()})
+        return state
+
+    def _checkpoint(self) -> dict:
+        return {
+            **self.learner.state_dict(),
+            "generator": self.learner.generator.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "rng": json.dumps(self.rng.bit_generator.state),
+            "noise": {k: torch.from_numpy(v) for k, v in self.noise.state_dict().items()},
+            "episode": self.episode, "transitions": self.transitions,
+            "update_credit": self._update_credit, "episode_updates": self._episode_updates,
+        }
 
     def driver(self) -> Brain:
         """A frozen copy of the actor, without noise."""
@@ -273,17 +305,46 @@ class TD3Brain(Brain):
             **self.learner.state_dict(),
         }
         atomic_write(path, lambda temp: torch.save(payload, temp), suffix=".pt")
-        if c.save_memory:
-            memory = Path(path).with_name("memory.npz")
-            state = self.learner.memory.state_dict()
-            atomic_write(memory, lambda temp: np.savez(temp, **state), suffix=".npz")
 
     def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
-        """Continue a run: the model file's weights, optimizers and counters when it exists
-        (a run stopped before its first episode has none), at the state's episode."""
-        if model is not None and model.is_file():
-            self.restore(model)
-        self.episode = int(state["index"])
+        """Continue a run from its checkpoint, state() (the model file is not read: it may
+        be an episode ahead). ValueError for a damaged or inconsistent one."""
+        if LEARNER not in state:
+            self._load_old_state(int(state["index"]), model)
+            return
+        try:
+            self._load_checkpoint(int(state["index"]), _from_bytes(state[LEARNER]))
+            memory = {k[len(MEMORY):]: v for k, v in state.items() if k.startswith(MEMORY)}
+            if memory:
+                self.learner.memory.load_state_dict(memory)
+        except (KeyError, RuntimeError, TypeError) as error:
+            raise ValueError(f"a damaged saved state ({short_reason(error, 100)})") from None
+
+    def _load_checkpoint(self, index: int, payload: dict) -> None:
+        if int(payload["episode"]) != index:
+            raise ValueError(f"a damaged saved state (episode {payload['episode']}, "
+                             f"index {index})")
+        self.learner.load_state_dict(payload)
+        self.learner.generator.set_state(payload["generator"])
+        torch.set_rng_state(payload["torch_rng"])
+        self.rng.bit_generator.state = json.loads(payload["rng"])
+        self.noise.load_state_dict({k: v.numpy() for k, v in payload["noise"].items()})
+        self.episode, self.transitions = index, int(payload["transitions"])
+        self._update_credit = float(payload["update_credit"])
+        self._episode_updates = int(payload["episode_updates"])
+
+    def _load_old_state(self, index: int, model: Path | None) -> None:
+        """A state.npz of racer before the checkpoint held the learner: only the index, the
+        learner in the model file, which must be of the same episode."""
+        if model is None or not model.is_file():
+            self.episode = index  # stopped before its first episode: nothing learned yet
+            return
+        episode = int(load_payload(model).get("episode", -1))
+        if episode != index:
+            raise ValueError(f"{model.name} is of episode {episode} but state.npz of {index} "
+                             "(an older racer stopped between the two): it cannot resume "
+                             "consistently; start the run afresh")
+        self.restore(model)
 
     def restore(self, path: str | os.PathLike[str]) -> None:
         """Continue from a saved model.pt (and memory.npz beside it, when there is one)."""
@@ -311,6 +372,21 @@ class ActorBrain(Brain):
         with torch.no_grad():
             a = self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
         return to_car_actions(a)
+
+
+def _to_bytes(payload: dict) -> np.ndarray:
+    """torch.save's bytes of payload, as a uint8 array (an .npz holds it without pickle)."""
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    return np.frombuffer(buffer.getvalue(), dtype=np.uint8)
+
+
+def _from_bytes(data: np.ndarray) -> dict:
+    raw = io.BytesIO(np.asarray(data, dtype=np.uint8).tobytes())
+    try:
+        return torch.load(raw, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises many kinds for bytes that are not its own
+        raise ValueError(f"a damaged saved state ({short_reason(error, 100)})") from None
 
 
 def load_payload(path: str | os.PathLike[str]) -> dict:
