@@ -156,14 +156,16 @@ def _brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
 def _train(args: argparse.Namespace) -> int:
     from racer.agents import registry
     from racer.config import load_config
+    from racer.track import Track
     from racer.training import train
     from racer.training.rundir import default_run_dir
 
-    for name in ("generations", "episodes", "cars"):
+    for name in ("generations", "episodes"):
         if getattr(args, name) is not None:
             _positive(getattr(args, name), name)
-    if args.seed is not None and not 0 <= args.seed < 2**31:
-        raise RacerError(f"--seed {args.seed}: must be a whole number in [0, 2**31)")
+    if args.cars is not None:
+        _cars(args.cars)
+    _seed(args.seed)
     if args.resume is not None:
         if (args.config or args.seed is not None or args.cars or args.out is not None or args.force
                 or args.track or args.brain):
@@ -183,6 +185,9 @@ def _train(args: argparse.Namespace) -> int:
                 raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
             table, key = kind.cars
             config = config.with_overrides(table, **{key: args.cars}).check(source)
+        _check_sizes(config, source)
+        if config.run.track:  # a bad track fails here, before the run directory is made
+            Track.from_file(config.run.track)
         out = default_run_dir(config.run.brain, config.run.seed) if args.out is None else args.out
         run = train.start(config, out, force=args.force)
     return _train_loop(run, args.quiet)
@@ -246,6 +251,7 @@ def _eval(args: argparse.Namespace) -> int:
     if (args.model is None) == (args.brain is None):
         raise RacerError("eval takes a MODEL or --brain pursuit, one of the two")
     _positive(args.tracks, "tracks")
+    _seed(args.seed)
     if args.track:
         tracks = [Track.from_file(args.track)]
     else:
@@ -256,8 +262,7 @@ def _eval(args: argparse.Namespace) -> int:
     if args.model is None:
         brain, model = registry.build(Config(), name=args.brain), None
     else:
-        model = registry.model_path(args.model, args.final)
-        brain = registry.load_brain(args.model, final=args.final)
+        model, brain = _load_model(args.model, args.final)
     result = evaluate(brain, tracks)
     if model is not None:
         result["model"] = str(model)
@@ -291,12 +296,61 @@ def _positive(value: int, name: str) -> int:
     return value
 
 
+def _cars(value: int) -> int:
+    from racer.agents.mlp import MAX_NETWORKS
+
+    if not 1 <= value <= MAX_NETWORKS:
+        raise RacerError(f"--cars {value}: must be a whole number of at least 1 and at most "
+                         f"{MAX_NETWORKS:,}")
+    return value
+
+
+def _seed(value: int | None) -> None:
+    """Every --seed takes what a run seed takes (run.seed in a config)."""
+    if value is not None and not 0 <= value < 2**31:
+        raise RacerError(f"--seed {value}: must be a whole number in [0, 2**31)")
+
+
+def _check_sizes(config, source: str) -> None:
+    """Sizes too big to allocate, refused before anything is built or written."""
+    from racer.agents.evolution import check_sizes
+
+    check_sizes(config.evolution, source)
+
+
+def _load_model(path: str, final: bool):
+    """(the model file MODEL names, a brain driving with it). A torch file is checked to be
+    whole before torch reads it, torch's warnings stay off the screen, and its actor must
+    answer with numbers (one of NaN weights is refused here, naming the file)."""
+    import warnings
+
+    import numpy as np
+
+    from racer.agents import registry
+    from racer.agents.models import ModelError, check_torch_file
+
+    file = registry.model_path(path, final)
+    torch_file = file.suffix.lower() == ".pt"
+    if torch_file:
+        check_torch_file(file)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", module=r"torch(\.|$)")
+        brain = registry.load_brain(path, final=final)
+    probe = np.full((brain.n_cars, 6), 0.5, dtype=np.float32)
+    if torch_file and not np.isfinite(brain.act(probe)).all():
+        raise ModelError(f"{file}: weights hold NaN or infinity (its actions are not numbers); "
+                         "allowed: finite numbers")
+    return file, brain
+
+
 def _bench(args: argparse.Namespace) -> int:
     from racer.bench import bench_per, bench_sim, bench_td3
 
-    _positive(args.cars, "cars")
-    if not args.seconds > 0:
-        raise RacerError(f"--seconds {args.seconds}: must be a positive number")
+    _cars(args.cars)
+    _seed(args.seed)
+    if not 0 < args.seconds <= 3600:  # NaN and infinity fail too
+        raise RacerError(f"--seconds {args.seconds:g}: must be a number above 0 and at most "
+                         "3600 (an hour)")
     if args.what == "per":
         result = bench_per(seed=args.seed)
     elif args.what == "td3":
@@ -316,8 +370,13 @@ def _play(args: argparse.Namespace) -> int:
     from racer.ui.launch import launch
 
     _positive(args.ticks, "ticks")
+    _seed(args.seed)
+    source = args.config or "command line"
     config = load_config(args.config).with_overrides("run", seed=args.seed, track=args.track)
-    config.check(args.config or "command line")
+    config.check(source)
+    _check_sizes(config, source)
+    if args.load:
+        _load_model(args.load, args.final)  # a bad model fails here, in one line
     track = Track.from_file(config.run.track) if config.run.track else None
     brain = registry.watcher().name if args.load else args.brain
     speed = args.speed if args.speed == "max" else float(args.speed)

@@ -54,7 +54,8 @@ class EvolutionConfig:
     """First-generation weights are uniform in [-init_scale, init_scale]."""
 
     def check(self, source: str) -> None:
-        _require(source, "evolution.population", self.population >= 2, "a whole number >= 2")
+        _require(source, "evolution.population", 2 <= self.population <= 10_000,
+                 "a whole number from 2 to 10,000")
         _require(source, "evolution.parents", 1 <= self.parents <= self.population,
                  f"a whole number from 1 to population ({self.population})")
         _require(source, "evolution.mutation_rate", self.mutation_rate >= 0.0, "a number >= 0")
@@ -68,6 +69,11 @@ class EvolutionConfig:
         _require(source, "evolution.shape", len(self.shape) >= 2 and self.shape[0] == 6
                  and self.shape[-1] == 2 and all(s >= 1 for s in self.shape),
                  "a list of layer sizes from 6 to 2, e.g. [6, 4, 4, 2]")
+        weights = sum(a * b + (b if self.biases else 0)
+                      for a, b in zip(self.shape[:-1], self.shape[1:], strict=True))
+        _require(source, "evolution.shape", self.population * weights <= 20_000_000,
+                 "layer sizes whose parameters times the population come to at most "
+                 "20,000,000")
         _require(source, "evolution.hidden", self.hidden in ("linear", "tanh", "relu", "sigmoid"),
                  "linear, tanh, relu or sigmoid")
 
@@ -159,8 +165,9 @@ class TD3Config:
                          ("per_beta_steps", 1), ("warmup", 0), ("learning_starts", 1),
                          ("min_episode_updates", 0)):
             whole(key, low)
-        _require(source, "td3.memory", self.memory >= self.batch_size,
-                 "a whole number >= batch_size")
+        _require(source, "td3.memory", self.batch_size <= self.memory <= 10_000_000,
+                 "a whole number from batch_size to 10,000,000")
+        _require(source, "td3.cars", self.cars <= 10_000, "a whole number from 1 to 10,000")
         for key in ("actor_lr", "critic_lr", "tau", "per_alpha", "per_epsilon", "ou_dt"):
             _require(source, f"td3.{key}", getattr(self, key) > 0, "a number > 0")
         for key in ("ou_theta", "ou_sigma", "target_noise", "target_noise_clip",
@@ -176,8 +183,9 @@ class TD3Config:
                  " or ".join(UPDATES_PER))
         _require(source, "td3.reward", self.reward in REWARDS, ", ".join(REWARDS))
         for key in ("actor_hidden", "critic_hidden"):
-            _require(source, f"td3.{key}", len(getattr(self, key)) >= 1
-                     and min(getattr(self, key)) >= 1, "a list of layer sizes, e.g. [32, 32]")
+            _require(source, f"td3.{key}", 1 <= len(getattr(self, key)) <= 8
+                     and 1 <= min(getattr(self, key)) and max(getattr(self, key)) <= 4096,
+                     "a list of 1 to 8 layer sizes from 1 to 4096, e.g. [32, 32]")
 
     def as_ddpg(self) -> TD3Config:
         """DDPG: the same machinery with one critic, no target smoothing and no delay."""
@@ -252,6 +260,8 @@ def load_config(path: str | os.PathLike[str] | None) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{source}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: not valid TOML (nested too deeply)") from None
     return config_from_dict(data, source)
 
 

@@ -4,6 +4,7 @@ faults all become a one-line RacerError naming the file."""
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import secrets
@@ -73,14 +74,16 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, sync: bool = Fals
 
 
 def read_bytes(path: str | os.PathLike[str], what: str,
-               error: type[Exception] | None = None) -> bytes:
+               error: type[Exception] | None = None, limit: int | None = None) -> bytes:
     """The bytes of file ``path``; for every fault ``error`` (RacerError by default) with a
     message naming the file: no such file, a directory (not ``what``, e.g. "a track file"),
-    permission denied, or the system's reason."""
+    permission denied, larger than ``limit`` bytes (when given), or the system's reason."""
     error = error or RacerError
     try:
         with open(path, "rb") as f:
-            return f.read()
+            if limit is not None and os.fstat(f.fileno()).st_size > limit:
+                raise error(too_large(path, what, limit))
+            raw = f.read() if limit is None else f.read(limit + 1)
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -89,13 +92,21 @@ def read_bytes(path: str | os.PathLike[str], what: str,
         raise error(f"{path}: permission denied") from None
     except OSError as e:
         raise error(f"{path}: cannot read ({e.strerror or short_reason(e)})") from None
+    if limit is not None and len(raw) > limit:  # a pipe, or a file that grew meanwhile
+        raise error(too_large(path, what, limit))
+    return raw
+
+
+def too_large(path: str | os.PathLike[str], what: str, limit: int) -> str:
+    """The message for a file over ``limit`` bytes."""
+    return f"{path}: too large; allowed: {what} of at most {limit / 2**20:g} MB"
 
 
 def read_text(path: str | os.PathLike[str], what: str,
-              error: type[Exception] | None = None) -> str:
+              error: type[Exception] | None = None, limit: int | None = None) -> str:
     """The UTF-8 text of file ``path`` (a byte-order mark is dropped), as read_bytes; a file
     that is not UTF-8 raises ``error`` naming the offset of the first bad byte."""
-    raw = read_bytes(path, what, error)
+    raw = read_bytes(path, what, error, limit)
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as e:
@@ -104,25 +115,100 @@ def read_text(path: str | os.PathLike[str], what: str,
 
 
 def short_reason(error: BaseException, limit: int = 120) -> str:
-    """A library's error message cut to its first line and ``limit`` characters (its type's
-    name when it has none), for one-line user errors."""
+    """A library's error message as one short phrase, for one-line user errors: its first
+    line, cut after its first sentence when that is longer than ``limit`` characters, and
+    at a word's end when the sentence is too (its type's name when it has no message)."""
     text = str(error).splitlines()[0].strip() if str(error).strip() else ""
     text = text or type(error).__name__
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    if len(text) > limit and ". " in text:
+        text = text[: text.index(". ")]
+    if len(text) > limit:
+        text = text[: limit - 4].rsplit(" ", 1)[0] + " ..."
+    return text
 
 
 def read_npz(path: str | os.PathLike[str], what: str,
-             error: type[Exception] | None = None) -> dict:
-    """The arrays of a numpy .npz file, loaded without pickle, as read_bytes; a file that is
-    not an .npz raises ``error`` saying it is not ``what``."""
+             error: type[Exception] | None = None, limit: int | None = None) -> dict:
+    """The arrays of a numpy .npz file, loaded without pickle, as read_bytes; ``limit``: the
+    most bytes the file and its arrays unpacked may hold. A file that is not an .npz raises
+    ``error`` saying it is not ``what`` and why. Each array's header is read before the
+    array: one that holds Python objects, or claims more data than its entry in the file
+    holds (or than ``limit``), is refused before anything is allocated."""
     import io
     import zipfile
+    import zlib
 
     import numpy as np
 
-    raw = read_bytes(path, what, error)
+    error = error or RacerError
+    raw = read_bytes(path, what, error, limit)
     try:
+        if not raw.startswith(b"PK"):
+            raise _NotNpz(_not_a_zip(raw))
+        with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            _check_entries(archive, len(raw), limit)
         with np.load(io.BytesIO(raw), allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as e:
-        raise (error or RacerError)(f"{path}: not {what} ({short_reason(e)})") from None
+    except _NotNpz as e:
+        raise error(f"{path}: not {what} ({e})") from None
+    except MemoryError:
+        raise error(f"{path}: not {what} (its arrays do not fit in memory)") from None
+    except (OSError, ValueError, EOFError, KeyError, RuntimeError, NotImplementedError,
+            zipfile.BadZipFile, zlib.error) as e:
+        raise error(f"{path}: not {what} ({short_reason(e)})") from None
+
+
+class _NotNpz(Exception):
+    """Why a file is not an .npz racer reads."""
+
+
+NO_PICKLES = "racer never loads pickles"
+DEFLATE_RATIO = 1100
+"""Deflate unpacks at most about 1032 bytes from one: an entry claiming more is damaged."""
+
+
+def _not_a_zip(raw: bytes) -> str:
+    if raw.startswith(b"\x93NUMPY"):
+        return "a single .npy array, not an .npz archive of them"
+    if raw.startswith(b"\x80"):
+        return f"a Python pickle; {NO_PICKLES}"
+    return "not an .npz archive (a zip of .npy arrays)"
+
+
+def _check_entries(archive, size: int, limit: int | None) -> None:
+    """Refuse (_NotNpz) an archive whose entries claim more bytes than they can hold, more
+    than ``limit`` in all, or arrays of Python objects."""
+    total = 0
+    for info in archive.infolist():
+        name = info.filename.removesuffix(".npy")
+        if info.compress_size > size or info.file_size > DEFLATE_RATIO * info.compress_size + 64:
+            raise _NotNpz(f"entry {name!r} claims {info.file_size:,} bytes: damaged")
+        total += info.file_size
+        if limit is not None and total > limit:
+            raise _NotNpz(f"its arrays unpack to over {limit / 2**20:g} MB; allowed: at most "
+                          f"{limit / 2**20:g} MB")
+        with archive.open(info) as entry:
+            header = _npy_header(entry)
+        if header is None:
+            continue  # not an array: numpy returns its bytes
+        shape, dtype = header
+        if dtype.hasobject:
+            raise _NotNpz(f"array {name!r} holds Python objects; {NO_PICKLES}")
+        if math.prod(shape) * dtype.itemsize > info.file_size:
+            raise _NotNpz(f"array {name!r} claims shape {shape} but its entry holds "
+                          f"{info.file_size:,} bytes: truncated or damaged")
+
+
+def _npy_header(entry):
+    """(shape, dtype) of an .npy stream, or None when it is not one."""
+    from numpy.lib import format as npy
+
+    try:
+        version = npy.read_magic(entry)
+    except ValueError:
+        return None
+    readers = {(1, 0): npy.read_array_header_1_0, (2, 0): npy.read_array_header_2_0}
+    if version not in readers:
+        raise _NotNpz(f".npy format version {version}; allowed: 1.0 or 2.0")
+    shape, _, dtype = readers[version](entry)
+    return shape, dtype

@@ -20,10 +20,29 @@ from racer.car.fast import AVAILABLE as NUMBA
 HIDDEN = ("linear", "tanh", "relu", "sigmoid")
 """Hidden-layer activations; the output layer is always a sigmoid."""
 
+MAX_NETWORKS = 10_000
+"""The most networks (cars) in one population: 250 times the paper's 40."""
+MAX_VALUES = 20_000_000
+"""The most parameters in one population, networks times parameters each (160 MB of
+float64; the EA holds a few copies while it breeds): the paper's 40 networks of 48 have
+1,920, and 40 networks of 500,000 parameters still fit."""
+
 
 def genome_size(shape: Sequence[int], biases: bool) -> int:
     """Number of parameters of one network of layer sizes ``shape``."""
     return sum(a * b + (b if biases else 0) for a, b in zip(shape[:-1], shape[1:], strict=True))
+
+
+def too_big(n: int, shape: Sequence[int], biases: bool) -> str | None:
+    """Why n networks of layer sizes ``shape`` are too big to allocate (over MAX_NETWORKS
+    or MAX_VALUES), or None."""
+    if n > MAX_NETWORKS:
+        return f"{n:,} networks; allowed: at most {MAX_NETWORKS:,}"
+    size = genome_size(shape, biases)
+    if n * size > MAX_VALUES:
+        return (f"{n:,} networks of {size:,} parameters each, {n * size:,} in all; allowed: "
+                f"at most {MAX_VALUES:,} in all")
+    return None
 
 
 class MLPPopulation:
@@ -46,7 +65,11 @@ class MLPPopulation:
     @classmethod
     def random(cls, rng: np.random.Generator, n: int, shape: Sequence[int] = (6, 4, 4, 2),
                scale: float = 0.5, biases: bool = False, hidden: str = "linear") -> MLPPopulation:
-        """n networks with every parameter uniform in [-scale, scale]."""
+        """n networks with every parameter uniform in [-scale, scale]; ValueError when they
+        are too big (see too_big)."""
+        problem = too_big(n, shape, biases)
+        if problem is not None:
+            raise ValueError(problem)
         genomes = rng.uniform(-scale, scale, size=(n, genome_size(shape, biases)))
         return cls(genomes, shape, biases, hidden)
 

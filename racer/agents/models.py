@@ -19,16 +19,21 @@ from pathlib import Path
 
 import numpy as np
 
-from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size
+from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size, too_big
 from racer.car.params import NAMES, CarParams, car_record, car_table
 from racer.errors import ConfigError, RacerError
-from racer.files import atomic_write, read_npz, read_text, short_reason
+from racer.files import NO_PICKLES, atomic_write, read_bytes, read_npz, read_text, short_reason
 
 FORMAT, VERSION = "racer-mlp", 2
 NETWORK_FILE = "model.npz"
 """Where a run directory keeps a network (the EA's best)."""
 TORCH_FILE = "model.pt"
 """Where a run directory keeps a TD3 / DDPG model (actor, critics, optimizers)."""
+NETWORK_LIMIT = 160 * 2**20
+"""The most bytes a network file (.npz) may hold, unpacked: the largest population racer
+builds (mlp.MAX_VALUES float64, 160,000,000 bytes) and room for the rest."""
+SAVE_LIMIT = 64 * 2**20
+"""The most bytes an original-game save (.json) may hold (the game's are under 10 kB)."""
 
 
 class ModelError(RacerError):
@@ -53,43 +58,60 @@ def load_network(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams
     source = str(path)
     if Path(path).suffix.lower() == ".json":
         return load_original_save(path)
-    arrays = read_npz(path, "a racer model file", ModelError)
+    arrays = read_npz(path, "a racer model file", ModelError, NETWORK_LIMIT)
     if str(arrays.get("format", "")) != FORMAT:
         raise ModelError(f"{source}: not a racer network file (no format '{FORMAT}')")
     try:
-        shape = [int(s) for s in arrays["shape"]]
+        shape = _layer_sizes(source, arrays["shape"])
         biases, hidden = bool(arrays["biases"]), str(arrays["hidden"])
         genomes = np.asarray(arrays["genomes"], dtype=np.float64)
         car = car_table(arrays["car"])
     except KeyError as error:
         raise ModelError(f"{source}: key {error.args[0]!r} missing") from None
     except (TypeError, ValueError) as error:
-        raise ModelError(f"{source}: malformed ({error})") from None
+        raise ModelError(f"{source}: malformed ({short_reason(error)})") from None
     _check_network(source, shape, hidden)
     if genomes.ndim != 2 or genomes.shape[1] != genome_size(shape, biases):
         raise ModelError(f"{source}: genomes of shape {genomes.shape} do not fit a "
                          f"{'-'.join(map(str, shape))} network")
+    if len(genomes) == 0:
+        raise ModelError(f"{source}: holds no network (genomes of shape {genomes.shape}); "
+                         "allowed: at least one")
     if not np.isfinite(genomes).all():
-        raise ModelError(f"{source}: weights hold NaN or infinity")
+        raise ModelError(f"{source}: weights hold NaN or infinity; allowed: finite numbers")
     return MLPPopulation(genomes, shape, biases, hidden), _car(source, car)
+
+
+def _layer_sizes(source: str, shape: np.ndarray) -> list[int]:
+    """The ``shape`` array of a network file as layer sizes: whole numbers, not booleans."""
+    if shape.ndim != 1 or shape.dtype.kind not in "iu":
+        raise ModelError(f"{source}: shape {shape.tolist()!r}; allowed: a list of whole "
+                         "numbers (layer sizes)")
+    return [int(s) for s in shape]
 
 
 def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, CarParams]:
     """The original game's JSON save: one network and its car settings."""
     source = str(path)
-    text = read_text(path, "a saved network", ModelError)
+    text = read_text(path, "a saved network", ModelError, SAVE_LIMIT)
     try:
         data = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as error:
-        raise ModelError(f"{source}: not a JSON save ({short_reason(error)})") from None
+    except json.JSONDecodeError as error:
+        raise ModelError(f"{source}: not a JSON save ({error.msg} at line {error.lineno} "
+                         f"column {error.colno})") from None
+    except RecursionError:
+        raise ModelError(f"{source}: not a JSON save (nested too deeply)") from None
     if not isinstance(data, dict) or "settings" not in data or "weights" not in data:
         raise ModelError(f"{source}: an original-game save needs keys 'settings' and 'weights'")
     settings, weights = data["settings"], data["weights"]
     if not isinstance(settings, dict) or not isinstance(weights, list):
         raise ModelError(f"{source}: 'settings' must be an object and 'weights' a list")
     shape = settings.get("shape")
-    if not isinstance(shape, list) or not all(isinstance(s, int) for s in shape):
-        raise ModelError(f"{source}: settings.shape must be a list of layer sizes")
+    if not isinstance(shape, list) or not all(isinstance(s, int) and not isinstance(s, bool)
+                                              for s in shape):
+        shown = json.dumps(shape)
+        raise ModelError(f"{source}: settings.shape = {shown[:60]}; allowed: a list of "
+                         "whole numbers (layer sizes)")
     _check_network(source, shape, "linear")
     if len(weights) != len(shape) - 1:
         raise ModelError(f"{source}: {len(weights)} weight matrices for shape {shape}")
@@ -114,6 +136,9 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
 def _check_network(source: str, shape: list[int], hidden: str) -> None:
     if len(shape) < 2 or shape[0] != 6 or shape[-1] != 2 or min(shape) < 1:
         raise ModelError(f"{source}: network shape {shape}; allowed: 6 inputs, 2 outputs")
+    problem = too_big(1, shape, False)
+    if problem is not None:
+        raise ModelError(f"{source}: network shape {shape}: {problem}")
     if hidden not in HIDDEN:
         raise ModelError(f"{source}: hidden activation {hidden!r}; allowed: {', '.join(HIDDEN)}")
 
@@ -123,3 +148,27 @@ def _car(source: str, values: dict) -> CarParams:
         return CarParams.from_dict(values, "car")
     except ConfigError as error:
         raise ModelError(f"{source}: {error}") from None
+
+
+def check_torch_file(path: str | os.PathLike[str]) -> None:
+    """ModelError naming the file unless it is a whole zip archive, the container torch.save
+    writes: a raw pickle, a truncated or damaged file never reaches torch.load."""
+    import io
+    import zipfile
+    import zlib
+
+    raw = read_bytes(path, "a model file", ModelError)
+    if not raw.startswith(b"PK"):
+        why = (f"a raw Python pickle; {NO_PICKLES}" if raw.startswith(b"\x80")
+               else "not a zip archive, the format torch.save writes")
+        raise ModelError(f"{path}: not a racer TD3 model ({why})")
+    try:
+        with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            damaged = archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError, RuntimeError,
+            NotImplementedError, zlib.error) as error:
+        raise ModelError(f"{path}: not a racer TD3 model: truncated or damaged "
+                         f"({short_reason(error)})") from None
+    if damaged is not None:
+        raise ModelError(f"{path}: not a racer TD3 model: truncated or damaged (entry "
+                         f"{damaged} fails its checksum)")

@@ -18,6 +18,7 @@ import numpy as np
 
 from racer.errors import TrackError
 from racer.files import atomic_write_text, read_text
+from racer.track.validate import MAX_GATES, MAX_POINTS
 
 if TYPE_CHECKING:
     from racer.track.track import Track
@@ -27,10 +28,12 @@ VERSION = 1
 
 _JSON_KEYS = ("format", "version", "name", "seed", "left", "right", "gates", "spawn", "cells")
 _CSV_COLUMNS = "x_left,y_left,x_right,y_right"
+FILE_LIMIT = 64 * 2**20
+"""The most bytes a track file may hold: a track of 10,000 points and gates takes 3 MB."""
 
 
 def _read(src: str) -> str:
-    return read_text(src, "a track file", TrackError)
+    return read_text(src, "a track file", TrackError, FILE_LIMIT)
 
 
 # --------------------------------------------------------------------- JSON
@@ -128,10 +131,14 @@ def _nested(v: object, dims: tuple[int, ...]) -> bool:
 
 def _number_array(key: str, inner: tuple[int, ...]) -> Callable[[str, object], np.ndarray]:
     """The checker of key ``key``: a list of n ``inner``-shaped number lists, as a float64
-    array of shape ``(n, *inner)``."""
+    array of shape ``(n, *inner)``, n at most MAX_POINTS (walls) or MAX_GATES (gates)."""
     shape = "[x, y]" if inner == (2,) else "[[x_left, y_left], [x_right, y_right]]"
+    limit = MAX_POINTS if inner == (2,) else MAX_GATES
 
     def check(src: str, value: object) -> np.ndarray:
+        if isinstance(value, list) and len(value) > limit:
+            raise TrackError(f"{src}: key {key!r} holds {len(value):,} entries; allowed: at "
+                             f"most {limit:,}")
         if not isinstance(value, list) or not all(_nested(v, inner) for v in value):
             raise TrackError(f"{src}: key {key!r} must be a list of {shape} numbers")
         return np.asarray(value, dtype=np.float64).reshape((len(value), *inner))
@@ -174,17 +181,36 @@ def read_gates_csv(src: str) -> dict[str, Any]:
     """The Track keyword arguments (left, right, gates, name) of the gate CSV file ``src``:
     one gate a row, ``x_left,y_left,x_right,y_right`` px, in driving order. Blank lines and
     one leading non-numeric header row are skipped; a last row repeating the first one is
-    dropped. The walls are the gates' left and right points; the name is the file's stem."""
+    dropped. The walls are the gates' left and right points; the name is the file's stem.
+    At most MAX_GATES rows; a gate that repeats an earlier one is an error naming both rows.
+    """
     lines = [(n, line) for n, line in enumerate(_read(src).splitlines(), start=1)
              if line.strip()]
-    parsed = (_csv_row(src, n, line, header_allowed=i == 0) for i, (n, line) in enumerate(lines))
-    rows = [row for row in parsed if row is not None]  # None: the header row
-    if len(rows) > 2 and rows[-1] == rows[0]:
+    if len(lines) > MAX_GATES + 2:  # a header and a closing row besides
+        raise TrackError(f"{src}: {len(lines):,} rows; allowed: at most {MAX_GATES:,} gates")
+    parsed = ((n, _csv_row(src, n, line, header_allowed=i == 0))
+              for i, (n, line) in enumerate(lines))
+    rows = [(n, row) for n, row in parsed if row is not None]  # None: the header row
+    if len(rows) > 2 and rows[-1][1] == rows[0][1]:
         rows.pop()  # the loop closed by repeating the first gate
     if not rows:
         raise TrackError(f"{src}: no gate rows {_CSV_COLUMNS}")
-    g = np.asarray(rows, dtype=np.float64).reshape(-1, 2, 2)
+    _check_distinct(src, rows)
+    g = np.asarray([row for _, row in rows], dtype=np.float64).reshape(-1, 2, 2)
     return {"left": g[:, 0], "right": g[:, 1], "gates": g, "name": Path(src).stem}
+
+
+def _check_distinct(src: str, rows: list[tuple[int, list[float]]]) -> None:
+    """TrackError naming the first two rows (line numbers) that hold the same gate."""
+    seen: dict[tuple[float, ...], int] = {}
+    for lineno, row in rows:
+        first = seen.setdefault(tuple(row), lineno)
+        if first != lineno:
+            raise TrackError(
+                f"{src}: rows {first} and {lineno} are the same gate "
+                f"({', '.join(f'{v:g}' for v in row)}); allowed: each gate once (only a last "
+                "row may repeat the first, closing the loop)"
+            )
 
 
 def _csv_row(src: str, lineno: int, line: str, header_allowed: bool = False

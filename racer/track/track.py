@@ -19,7 +19,15 @@ import numpy as np
 
 from racer.errors import TrackError
 from racer.track import formats
-from racer.track.validate import closed_lengths, next_points, validate_track
+from racer.track.validate import (
+    MAX_COORDINATE,
+    MAX_GATES,
+    MAX_POINTS,
+    MAX_SPAN,
+    closed_lengths,
+    next_points,
+    validate_track,
+)
 
 
 class Track:
@@ -38,8 +46,10 @@ class Track:
       a generated track in driving order, else ``()``;
     - ``bounds``: ``(xmin, ymin, xmax, ymax)`` px of the walls.
 
-    The constructor checks shapes and values; :meth:`validate` checks the geometry (call it
-    for tracks from outside).
+    The constructor checks shapes, values and the limits every track keeps (at most
+    10,000 points a wall and 10,000 gates, coordinates within +-1,000,000 px, the walls
+    spanning at most 50,000 px either way: :mod:`racer.track.validate` says why);
+    :meth:`validate` checks the geometry (call it for tracks from outside).
     """
 
     def __init__(
@@ -54,16 +64,17 @@ class Track:
         cells: Sequence[tuple[int, int]] = (),
         source: str = "track",
     ) -> None:
-        """Build a track from ``left``, ``right`` ``(P, 2)`` (P >= 3) and ``gates``
-        ``(K, 2, 2)`` (K >= 2), px, all finite. ``spawn`` ``(x, y, angle_deg)`` defaults to
-        checkpoint 0 facing checkpoint 1. Bad shapes or values raise
-        TrackError(f"{source}: ...")."""
+        """Build a track from ``left``, ``right`` ``(P, 2)`` (3 <= P <= 10,000) and ``gates``
+        ``(K, 2, 2)`` (2 <= K <= 10,000), px, all finite and within the limits. ``spawn``
+        ``(x, y, angle_deg)`` defaults to checkpoint 0 facing checkpoint 1. Bad shapes or
+        values raise TrackError(f"{source}: ...")."""
         self.left = _frozen(left, "left wall", source)
         self.right = _frozen(right, "right wall", source)
         self.gates = _frozen(gates, "gates", source)
         _check_arrays(self.left, self.right, self.gates, source)
         given = None if spawn is None else _spawn(spawn, source)
         _check_counts(len(self.left), len(self.gates), source)
+        _check_extent(self.left, self.right, self.gates, given, source)
         self.name = str(name)
         self.seed = None if seed is None else int(seed)
         self.cells: tuple[tuple[int, int], ...] = tuple((int(c), int(r)) for c, r in cells)
@@ -193,6 +204,26 @@ def _check_counts(p: int, k: int, source: str) -> None:
         raise TrackError(f"{source}: the road needs at least 3 cross-sections, got {p}")
     if k < 2:
         raise TrackError(f"{source}: the track needs at least 2 gates, got {k}")
+    if p > MAX_POINTS:
+        raise TrackError(f"{source}: the walls have {p:,} points each; allowed: at most "
+                         f"{MAX_POINTS:,}")
+    if k > MAX_GATES:
+        raise TrackError(f"{source}: {k:,} gates; allowed: at most {MAX_GATES:,}")
+
+
+def _check_extent(left: np.ndarray, right: np.ndarray, gates: np.ndarray,
+                  spawn: tuple[float, float, float] | None, source: str) -> None:
+    """Every coordinate within +-MAX_COORDINATE px, the walls spanning at most MAX_SPAN."""
+    points = [left, right, gates.reshape(-1, 2)] + ([np.array([spawn[:2]])] if spawn else [])
+    far = max(float(np.abs(p).max()) for p in points)
+    if far > MAX_COORDINATE:
+        raise TrackError(f"{source}: a coordinate is {far:,.0f} px from the origin; allowed: "
+                         f"within {MAX_COORDINATE:,.0f} px")
+    walls = np.concatenate([left, right])
+    width, height = walls.max(axis=0) - walls.min(axis=0)
+    if max(width, height) > MAX_SPAN:
+        raise TrackError(f"{source}: the walls span {width:,.0f} x {height:,.0f} px; allowed: "
+                         f"at most {MAX_SPAN:,.0f} px either way")
 
 
 def _spawn(spawn: Sequence[float], source: str) -> tuple[float, float, float]:
