@@ -156,7 +156,6 @@ def _brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
 def _train(args: argparse.Namespace) -> int:
     from racer.agents import registry
     from racer.config import load_config
-    from racer.track import Track
     from racer.training import train
     from racer.training.rundir import default_run_dir
 
@@ -186,8 +185,6 @@ def _train(args: argparse.Namespace) -> int:
             table, key = kind.cars
             config = config.with_overrides(table, **{key: args.cars}).check(source)
         _check_sizes(config, source)
-        if config.run.track:  # a bad track fails here, before the run directory is made
-            Track.from_file(config.run.track)
         out = default_run_dir(config.run.brain, config.run.seed) if args.out is None else args.out
         run = train.start(config, out, force=args.force)
     return _train_loop(run, args.quiet)
@@ -319,28 +316,11 @@ def _check_sizes(config, source: str) -> None:
 
 
 def _load_model(path: str, final: bool):
-    """(the model file MODEL names, a brain driving with it). A torch file is checked to be
-    whole before torch reads it, torch's warnings stay off the screen, and its actor must
-    answer with numbers (one of NaN weights is refused here, naming the file)."""
-    import warnings
-
-    import numpy as np
-
+    """(the model file MODEL names, a brain driving with it); the loaders refuse a damaged
+    file, or one of NaN weights, in one line naming it."""
     from racer.agents import registry
-    from racer.agents.models import ModelError, check_torch_file
 
-    file = registry.model_path(path, final)
-    torch_file = file.suffix.lower() == ".pt"
-    if torch_file:
-        check_torch_file(file)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", module=r"torch(\.|$)")
-        brain = registry.load_brain(path, final=final)
-    probe = np.full((brain.n_cars, 6), 0.5, dtype=np.float32)
-    if torch_file and not np.isfinite(brain.act(probe)).all():
-        raise ModelError(f"{file}: weights hold NaN or infinity (its actions are not numbers); "
-                         "allowed: finite numbers")
-    return file, brain
+    return registry.model_path(path, final), registry.load_brain(path, final=final)
 
 
 def _bench(args: argparse.Namespace) -> int:

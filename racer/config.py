@@ -168,6 +168,9 @@ class TD3Config:
         _require(source, "td3.memory", self.batch_size <= self.memory <= 10_000_000,
                  "a whole number from batch_size to 10,000,000")
         _require(source, "td3.cars", self.cars <= 10_000, "a whole number from 1 to 10,000")
+        _require(source, "td3.updates", self.updates <= 1000, "a number from 0 to 1000")
+        _require(source, "td3.min_episode_updates", self.min_episode_updates <= 1_000_000,
+                 "a whole number from 0 to 1,000,000")
         for key in ("actor_lr", "critic_lr", "tau", "per_alpha", "per_epsilon", "ou_dt"):
             _require(source, f"td3.{key}", getattr(self, key) > 0, "a number > 0")
         for key in ("ou_theta", "ou_sigma", "target_noise", "target_noise_clip",
@@ -232,9 +235,11 @@ class Config:
     def check(self, source: str = "config") -> Config:
         r = self.run
         _require(source, "run.seed", 0 <= r.seed < 2**31, "a whole number in [0, 2**31)")
-        _require(source, "run.generations", r.generations >= 1, "a whole number >= 1")
-        _require(source, "run.episodes", r.episodes >= 1, "a whole number >= 1")
-        _require(source, "run.max_ticks", r.max_ticks >= 1, "a whole number >= 1")
+        for key in ("generations", "episodes"):
+            _require(source, f"run.{key}", 1 <= getattr(r, key) <= 10_000_000,
+                     "a whole number from 1 to 10,000,000")
+        _require(source, "run.max_ticks", 1 <= r.max_ticks <= 1_000_000,
+                 "a whole number from 1 to 1,000,000")
         _require(source, "run.validate_every", r.validate_every >= 0, "a whole number >= 0")
         _require(source, "run.validation_tracks", 1 <= r.validation_tracks <= 1000,
                  "a whole number from 1 to 1000")

@@ -266,6 +266,11 @@ def memory_cap():
     ("[run]\nbrain = 'td3'\n[td3]\nactor_hidden = [1000000000000]\n", "td3.actor_hidden"),
     ("[run]\nbrain = 'td3'\n[td3]\ncars = 1000000000\n", "td3.cars"),
     ("a = " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
+    ("[run]\nbrain = 'td3'\n[td3]\nupdates = 1e300\n", "td3.updates"),
+    ("[run]\nbrain = 'td3'\n[td3]\nmin_episode_updates = 10000000\n",
+     "td3.min_episode_updates"),
+    ("[run]\nbrain = 'td3'\nmax_ticks = 10000000\n", "run.max_ticks"),
+    ("[run]\nbrain = 'td3'\nepisodes = 100000000\n", "run.episodes"),
 ])
 def test_td3_sizes_and_deep_toml_are_refused(tmp_path, capsys, text, needle):
     config = tmp_path / "big.toml"
@@ -274,6 +279,24 @@ def test_td3_sizes_and_deep_toml_are_refused(tmp_path, capsys, text, needle):
     refused(capsys, ["train", "--config", config, "--episodes", "1", "--out", out, "--quiet"],
             config, needle)
     assert not out.exists()
+
+
+@pytest.mark.usefixtures("memory_cap")
+@pytest.mark.parametrize("where,needle", [
+    ("spec", "nested too deeply"), ("base", "nested too deeply"), ("grid", "at most 10,000")])
+def test_a_deep_or_huge_sweep_spec_is_refused(tmp_path, capsys, where, needle):
+    deep = "a = " + "[" * 5000 + "]" * 5000 + "\n"
+    base = tmp_path / "base.toml"
+    base.write_text(deep if where == "base" else "[run]\nbrain = 'ea'\n")
+    grid = "".join(f"'{key}' = {list(range(1, 11))}\n" for key in (
+        "run.max_ticks", "run.generations", "run.episodes", "evolution.population",
+        "td3.batch_size"))
+    spec = tmp_path / "spec.toml"
+    spec.write_text(deep if where == "spec" else
+                    f"[sweep]\nbase = 'base.toml'\nseeds = [0]\n[grid]\n{grid}")
+    named = base if where == "base" else spec
+    refused(capsys, ["sweep", spec, "--out", tmp_path / "out"], named, needle)
+    assert listing(tmp_path) == ["base.toml", "spec.toml"]
 
 
 # -------------------------------------------------------------------- seeds

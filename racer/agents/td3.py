@@ -29,6 +29,7 @@ import copy
 import io
 import json
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,7 @@ import torch
 from torch import nn
 
 from racer.agents.base import Brain
-from racer.agents.models import TORCH_FILE
+from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
 from racer.car.params import OBS_SIZE, CarParams, car_table
@@ -349,8 +350,15 @@ class TD3Brain(Brain):
     def restore(self, path: str | os.PathLike[str]) -> None:
         """Continue from a saved model.pt (and memory.npz beside it, when there is one)."""
         payload = load_payload(path)
-        self.learner.load_state_dict(payload)
-        self.episode, self.transitions = int(payload["episode"]), int(payload["transitions"])
+        try:
+            self.learner.load_state_dict(payload)
+            self.episode, self.transitions = int(payload["episode"]), int(payload["transitions"])
+        except KeyError as error:
+            raise RacerError(f"{path}: a damaged TD3 model (no {error.args[0]!r}; allowed: a "
+                             "model.pt as racer train writes it, optimizers included)") from None
+        except (RuntimeError, TypeError, ValueError) as error:
+            raise RacerError(f"{path}: a damaged TD3 model ({short_reason(error, 100)})"
+                             ) from None
         memory = Path(path).with_name("memory.npz")
         if memory.is_file():
             state = read_npz(memory, "a replay memory")
@@ -390,11 +398,15 @@ def _from_bytes(data: np.ndarray) -> dict:
 
 
 def load_payload(path: str | os.PathLike[str]) -> dict:
-    """A model.pt of ours, loaded without pickle; RacerError naming the file otherwise."""
+    """A model.pt of ours, loaded without pickle and without torch's warnings: checked to be
+    a whole archive first; RacerError naming the file otherwise."""
     source = str(path)
+    check_torch_file(path)
     raw = read_bytes(path, "a model file")
     try:
-        payload = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            payload = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a file that is not its own
         raise RacerError(f"{source}: not a racer TD3 model ({short_reason(error, 100)})"
                          ) from None
@@ -404,14 +416,23 @@ def load_payload(path: str | os.PathLike[str]) -> dict:
 
 
 def load_actor(path: str | os.PathLike[str]) -> tuple[nn.Module, CarParams]:
-    """The actor of a saved model.pt and the car it was trained with."""
+    """The actor of a saved model.pt and the car it was trained with: its layer sizes
+    bounded as td3.actor_hidden is, its weights finite."""
     payload = load_payload(path)
+    hidden = payload.get("actor_hidden")
+    if (not isinstance(hidden, list) or not 1 <= len(hidden) <= 8
+            or not all(type(h) is int and 1 <= h <= 4096 for h in hidden)):
+        raise RacerError(f"{path}: actor_hidden = {str(hidden)[:60]}; allowed: a list of 1 "
+                         "to 8 layer sizes from 1 to 4096")
     try:
-        actor = mlp([OBS_SIZE, *payload["actor_hidden"], 2], nn.Tanh)
+        actor = mlp([OBS_SIZE, *hidden, 2], nn.Tanh)
         actor.load_state_dict(payload["actor"])
         params = CarParams.from_dict(car_table(payload["car"]), f"{path}: car")
     except ConfigError as error:
         raise RacerError(str(error)) from None
-    except (KeyError, RuntimeError, TypeError, ValueError) as error:
+    except (KeyError, RuntimeError, TypeError, ValueError, AttributeError) as error:
         raise RacerError(f"{path}: a damaged TD3 model ({short_reason(error, 100)})") from None
+    if not all(torch.isfinite(p).all() for p in actor.parameters()):
+        raise RacerError(f"{path}: the actor's weights hold NaN or infinity; allowed: "
+                         "finite numbers")
     return actor.eval(), params

@@ -8,6 +8,7 @@
     best.npz       the model of the best validation score so far (history's val_mean), or
     best.pt        best.pt: what racer eval and racer play --load use unless --final
     state.npz      what --resume needs to continue exactly (EA: the whole population)
+    track.json     with --track (run.track): the run's copy of it, which a resume races on
     .lock          while a run lives there: its pid and host (racer.training.lock)
 
 After each generation the row goes to history.csv first, then the model and the state,
@@ -43,7 +44,11 @@ from racer.training.lock import LOCK, RunLock, alive, take
 from racer.training.session import VALIDATION_COLUMN
 
 CONFIG, HISTORY, FIGURE, STATE = "config.toml", "history.csv", "history.png", "state.npz"
-RUN_FILE = re.compile(r"(model|best|history|state|memory)\.[^/]+|config\.toml")
+BRAIN_KEY = "run_brain"
+"""state.npz's record of the brain that wrote it (a resume refuses another)."""
+TRACK = "track.json"
+"""The run's copy of its own track (run.track), which a resume races on."""
+RUN_FILE = re.compile(r"(model|best|history|state|memory)\.[^/]+|config\.toml|track\.json")
 """The names of the files a run writes (the registry's model files are a run's too)."""
 
 
@@ -61,6 +66,8 @@ class RunDir:
         self.config = config
         self._writer = writer
         self._lock = lock
+        self._stale = False
+        """Resumed with history.csv rows past the saved state (dropped by open_history)."""
         self.best = best
         """The best validation mean so far (the model kept as best.*), None before one."""
 
@@ -105,20 +112,36 @@ class RunDir:
             if not (path / name).is_file():
                 raise RacerError(f"{path}: not a run directory that can resume (no {name})")
         config = load_config(path / CONFIG)
-        registry.trainer(config, str(path / CONFIG))
+        kind = registry.trainer(config, str(path / CONFIG))
         state = load_state(path / STATE)
+        saved = str(state.pop(BRAIN_KEY, kind.name))  # a state of before the key: unchecked
+        if saved != kind.name:
+            raise RacerError(f"{path / CONFIG}: run.brain = {kind.name!r}, but {STATE} is of "
+                             f"{saved!r}; allowed: {saved!r}, the brain the run started with")
         done = int(state["index"])
         history = History.read_csv(path / HISTORY)
         if len(history) < done:
             raise RacerError(f"{path / HISTORY}: {len(history)} rows, but the saved state "
                              f"is after {done}")
-        if len(history) > done:
-            history.truncate(done)
-            HistoryWriter.rewrite(path / HISTORY, history)
-        writer = HistoryWriter(path / HISTORY, history.columns, append=True)
+        stale = len(history) > done
+        history.truncate(done)
         scores = [r[VALIDATION_COLUMN] for r in history.rows
                   if r.get(VALIDATION_COLUMN) is not None]
-        return cls(path, config, writer, max(scores, default=None), lock), history, state
+        run_dir = cls(path, config, None, max(scores, default=None), lock)
+        run_dir._stale = stale
+        return run_dir, history, state
+
+    def open_history(self, history: History, columns: tuple[str, ...]) -> None:
+        """A resumed run's history.csv, opened for appending once its brain has loaded (so
+        a run that cannot resume changes nothing): its header must be ``columns``; rows past
+        the saved state are dropped first."""
+        path = self.path / HISTORY
+        if history.columns != columns:
+            raise RacerError(f"{path}: line 1: header is {','.join(history.columns)!r}; "
+                             f"allowed: {','.join(columns)!r}, this run's columns")
+        if self._stale:
+            HistoryWriter.rewrite(path, history)
+        self._writer = HistoryWriter(path, history.columns, append=True)
 
     def record(self, row: dict, brain: Brain) -> None:
         """One finished generation or episode: its row, then the model and the state."""
@@ -143,7 +166,8 @@ class RunDir:
         return model
 
     def save_state(self, state: dict[str, np.ndarray]) -> None:
-        save_state(self.path / STATE, state)
+        brain = registry.of_config(self.config).name
+        save_state(self.path / STATE, {**state, BRAIN_KEY: np.array(brain)})
 
     def plot(self, history: History) -> Path:
         figure = self.path / FIGURE

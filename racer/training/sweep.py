@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import io
 import itertools
+import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -36,6 +37,8 @@ from racer.training.train import settled
 
 SWEEP_KEYS = {"base": str, "seeds": list, "eval_tracks": int, "retries": int,
               "milestones": list}
+MAX_SETTINGS = 10_000
+"""The most settings (combinations of the grid's values) a sweep may have."""
 SUMMARY_COLUMNS = ("setting", "params", "seed", "best", "final_ma10", "eval_mean",
                    "eval_median", "lap_share", "crash_share", "last_mean", "last_crash_share",
                    "best_val", "best_at", "transitions", "wall_s", "cpu_s")
@@ -96,6 +99,8 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
         data = tomllib.loads(read_text(path, "a sweep spec", ConfigError))
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{source}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: not valid TOML (nested too deeply)") from None
     unknown = sorted(set(data) - {"sweep", "grid"})
     if unknown:
         raise ConfigError(f"{source}: unknown table [{unknown[0]}]; allowed: [sweep], [grid]")
@@ -142,6 +147,8 @@ def _base(spec: Path, base: str, source: str) -> dict:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid TOML (nested too deeply)") from None
     config_from_dict(data, str(path))  # its own faults name its own file
     return data
 
@@ -159,6 +166,10 @@ def _settings(grid: dict, source: str) -> tuple[dict[str, Any], ...]:
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{source}: grid.{name} = {values!r}; allowed: a non-empty list")
     names = list(grid)
+    count = math.prod(len(grid[n]) for n in names)  # before product() builds them
+    if count > MAX_SETTINGS:
+        raise ConfigError(f"{source}: [grid] makes {count:,} settings; allowed: at most "
+                          f"{MAX_SETTINGS:,}")
     return tuple(dict(zip(names, combo, strict=True))
                  for combo in itertools.product(*(grid[n] for n in names)))
 

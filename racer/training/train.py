@@ -14,7 +14,7 @@ from racer.agents import registry
 from racer.config import Config
 from racer.track import Track
 from racer.training.evaluate import Validation
-from racer.training.rundir import RunDir
+from racer.training.rundir import TRACK, RunDir
 from racer.training.session import VALIDATION_COLUMN, Session, history_columns
 
 PLOT_EVERY = 25
@@ -39,24 +39,44 @@ def settled(config: Config, source: str) -> Config:
 
 
 def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> Run:
-    """A new run of ``config`` (settled) in directory ``out``."""
+    """A new run of ``config`` (settled) in directory ``out``. A bad track (run.track) fails
+    before the directory is made; a good one is copied into it (run.track becomes the
+    copy's name), so a resume races on the same track from any working directory."""
+    track = Track.from_file(config.run.track) if config.run.track else None
+    if track is not None:
+        config = config.with_overrides("run", track=TRACK)
     brain = registry.build(config)
     run_dir = RunDir.create(out, config, history_columns(brain, config.run.validate_every > 0),
                             force=force)
     with _closed_on_error(run_dir):
+        if track is not None:
+            track.save(run_dir.path / TRACK)
         run_dir.save_state(brain.state())  # resumable from the very start
-        return _ready(config, brain, run_dir, None)
+        return _ready(config, brain, run_dir, None, _track(config, run_dir.path))
 
 
 def resume(path: str | os.PathLike[str], generations: int | None = None,
            episodes: int | None = None) -> Run:
-    """The run in ``path``, continuing from its saved state (to a new total when given)."""
+    """The run in ``path``, continuing from its saved state (to a new total when given).
+    Everything loads before the first write: a run that cannot resume is left as it was."""
     run_dir, history, state = RunDir.resume(path)
     with _closed_on_error(run_dir):
         config = run_dir.config.with_overrides("run", generations=generations,
                                                episodes=episodes)
         run_dir.config = config
-        return _ready(config, registry.resume(config, state, run_dir.path), run_dir, history)
+        brain = registry.resume(config, state, run_dir.path)
+        track = _track(config, run_dir.path)
+        validates = bool(config.run.validate_every) and VALIDATION_COLUMN in history.columns
+        run_dir.open_history(history, history_columns(brain, validates))  # the first write
+        return _ready(config, brain, run_dir, history, track)
+
+
+def _track(config: Config, folder: Path) -> Track | None:
+    """The run's track: its own copy (run.track = "track.json"), or, for a run of an older
+    racer, the file run.track names."""
+    if not config.run.track:
+        return None
+    return Track.from_file(folder / TRACK if config.run.track == TRACK else config.run.track)
 
 
 @contextmanager
@@ -69,9 +89,8 @@ def _closed_on_error(run_dir: RunDir) -> Iterator[None]:
         raise
 
 
-def _ready(config: Config, brain, run_dir: RunDir, history) -> Run:
+def _ready(config: Config, brain, run_dir: RunDir, history, track: Track | None) -> Run:
     kind = registry.of_config(config)
-    track = Track.from_file(config.run.track) if config.run.track else None
     validates = config.run.validate_every and (history is None
                                                or VALIDATION_COLUMN in history.columns)
     validation = (Validation(config.run.validate_every, config.run.validation_tracks)

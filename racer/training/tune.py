@@ -23,6 +23,7 @@ from racer.files import atomic_write_text, read_text
 from racer.training import train
 from racer.training.evaluate import evaluate, evaluation_tracks
 from racer.training.history import History
+from racer.training.rundir import TRACK
 from racer.training.sweep import Spec, trial_name, trial_row, write_report
 
 TRIALS = "trials"
@@ -78,6 +79,8 @@ def _resumed(path: Path, config) -> train.Run | None:
         run = train.resume(path)
     except RacerError:
         return None
+    if config.run.track:  # the run keeps its own copy of the track, under that name
+        config = config.with_overrides("run", track=TRACK)
     if run.run_dir.config != config:
         run.run_dir.close()
         return None
