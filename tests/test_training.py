@@ -62,3 +62,22 @@ def test_observe_sees_every_tick():
     Session(Recorder(3), seed=0, max_ticks=20).run(1)
     assert seen == [((3, 6), (3, 2), (3, 6))] * 20
     assert np.all(np.isfinite(seen[0][0]))
+
+
+def test_a_brain_whose_actions_turn_nan_is_reported_as_diverged_training():
+    """NaN actions from a learner: one line naming the episode and what to lower, not
+    the world's bare "row 0 is [nan, nan]"."""
+    import pytest
+
+    from racer.agents.base import Brain
+    from racer.errors import RacerError
+    from racer.training import Session
+
+    class Diverging(Brain):
+        n_cars = 1
+
+        def act(self, obs):
+            return np.full((1, 2), np.nan)
+
+    with pytest.raises(RacerError, match="training diverged at generation or episode 0"):
+        Session(Diverging(), seed=0).run(1)

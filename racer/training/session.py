@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from racer.agents.base import Brain
+from racer.errors import ActionError, RacerError
 from racer.track import Track, generate_track
 from racer.training.history import History
 from racer.world import EPISODE_TICKS, World
@@ -85,7 +86,15 @@ class Session:
         obs = self._obs
         actions = self.brain.act(obs)
         live = self.world.n_alive
-        result = self.world.step(actions)
+        try:
+            result = self.world.step(actions)
+        except ActionError as error:
+            if not _diverged(actions):
+                raise
+            raise RacerError(
+                f"training diverged at generation or episode {self.index}, tick "
+                f"{self.world.tick}: the brain's actions are not finite ({error}); lower its "
+                "learning rates (td3.actor_lr, td3.critic_lr) or its mutation_rate") from None
         self.last_actions = actions
         self.brain.observe(obs, actions, result)
         self._car_steps += live
@@ -146,3 +155,11 @@ class Session:
         self.history.append(row)
         self.index += 1
         return row
+
+
+def _diverged(actions) -> bool:
+    """Whether a brain's (numeric) actions hold NaN or infinity: its learning diverged."""
+    try:
+        return not np.isfinite(np.asarray(actions, dtype=np.float64)).all()
+    except (TypeError, ValueError):
+        return False
