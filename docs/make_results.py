@@ -36,7 +36,10 @@ ROWS = (
      "run.validation_tracks=10", "TD3, racer's default before issue 11, 1 car, 300 ep.", "", ""),
     ("td3_default", "run.episodes=200", "TD3, default, 1 car, 200 ep.", "", ""),
     ("ddpg_default", "run.episodes=200", "DDPG, default, 1 car, 200 ep.", "", ""),
-    ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, 350 ep.", "81", "13 h 22 min"),
+    ("td3_5cars_per_tick", "run.episodes=350", "TD3, paper setup, 5 cars, an update a tick, "
+     "350 ep.", "81", "13 h 22 min"),
+    ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, an update per car and tick, "
+     "350 ep.", "76 by ep. 200, 81", "13 h 22 min"),
 )
 """The report's rows: which sweep and setting, and the paper's figures beside ours."""
 
@@ -122,6 +125,14 @@ def interval(values: list[float]) -> str:
     return f"{low:.1f} to {high:.1f}"
 
 
+def run_time(trials: list[dict]) -> str:
+    """The mean wall time of a run, and its CPU time where the sweep recorded it."""
+    wall = minutes(np.mean([float(t["wall_s"]) for t in trials]))
+    if not all(t.get("cpu_s") and t["cpu_s"] != "nan" for t in trials):
+        return wall
+    return f"{wall} (CPU {minutes(np.mean([float(t['cpu_s']) for t in trials]))})"
+
+
 def minutes(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"
 
@@ -153,7 +164,7 @@ def table() -> str:
             f"{np.mean(column('final_ma10')):.1f} | "
             f"{best} | {ci} | {last} | "
             f"{np.mean(column('lap_share')):.0%}, {np.mean(column('crash_share')):.0%} | "
-            f"{paper_wall} | {minutes(np.mean(column('wall_s')))} | "
+            f"{paper_wall} | {run_time(trials)} | "
             + (f"{np.mean(transitions):,.0f}" if max(transitions) > 0 else "") + " |")
     baselines = RESULTS / "sb3_baselines.csv"
     if baselines.is_file():
@@ -191,30 +202,24 @@ def readme_table(pursuit: float) -> str:
                      f"{spread(list(values))} | {values.min() / pursuit:.2f} to "
                      f"{values.max() / pursuit:.2f} | "
                      f"{np.mean([float(t['lap_share']) for t in trials]):.0%} | "
-                     f"{minutes(np.mean([float(t['wall_s']) for t in trials]))} |")
+                     f"{run_time(trials)} |")
     return "\n".join(lines)
 
 
 def times() -> str:
-    """Per row: its trials' time on one core each, and what it takes alone on two cores;
-    and the whole report's wall time, from the first sweep's start to the last trial."""
-    lines, starts, ends = [], [], []
+    """Per row: its trials' time in all, and what that comes to on this machine's two
+    cores; CPU time where the sweep recorded it (wall time grows on a busy machine, CPU
+    time hardly does), else wall time."""
+    lines = []
     for sweep in sorted(dict.fromkeys(row[0] for row in ROWS)):
         trials = read(sweep)
-        timing = RESULTS / sweep / "timing.json"
-        if timing.is_file():
-            t = json.loads(timing.read_text())
-            starts.append(t["started"])
-            if t["finished"]:
-                ends.append(t["finished"])
-        if trials:
-            seconds = sum(float(t["wall_s"]) for t in trials)
-            lines.append(f"- `{sweep}`: {len(trials)} trials, {minutes(seconds)} of one core "
-                         f"in all, about {minutes(seconds / 2)} alone on this machine's "
-                         "two cores")
-    if starts and ends:
-        lines.append(f"- The whole report, all sweeps sharing one local Ray cluster of 2 cores: "
-                     f"{minutes(max(ends) - min(starts))} of wall time.")
+        if not trials:
+            continue
+        cpu = all(t.get("cpu_s") and t["cpu_s"] != "nan" for t in trials)
+        seconds = sum(float(t["cpu_s" if cpu else "wall_s"]) for t in trials)
+        kind = "CPU time" if cpu else "wall time on one core each"
+        lines.append(f"- `{sweep}`: {len(trials)} trials, {minutes(seconds)} of {kind} in all, "
+                     f"about {minutes(seconds / 2)} on this machine's two cores")
     return "\n".join(lines)
 
 
