@@ -184,7 +184,6 @@ def _train(args: argparse.Namespace) -> int:
                 raise RacerError(f"--cars: the brain {kind.name} has no setting for its cars")
             table, key = kind.cars
             config = config.with_overrides(table, **{key: args.cars}).check(source)
-        _check_sizes(config, source)
         out = default_run_dir(config.run.brain, config.run.seed) if args.out is None else args.out
         run = train.start(config, out, force=args.force)
     return _train_loop(run, args.quiet)
@@ -294,7 +293,7 @@ def _positive(value: int, name: str) -> int:
 
 
 def _cars(value: int) -> int:
-    from racer.agents.mlp import MAX_NETWORKS
+    from racer.config import MAX_NETWORKS
 
     if not 1 <= value <= MAX_NETWORKS:
         raise RacerError(f"--cars {value}: must be a whole number of at least 1 and at most "
@@ -306,13 +305,6 @@ def _seed(value: int | None) -> None:
     """Every --seed takes what a run seed takes (run.seed in a config)."""
     if value is not None and not 0 <= value < 2**31:
         raise RacerError(f"--seed {value}: must be a whole number in [0, 2**31)")
-
-
-def _check_sizes(config, source: str) -> None:
-    """Sizes too big to allocate, refused before anything is built or written."""
-    from racer.agents.evolution import check_sizes
-
-    check_sizes(config.evolution, source)
 
 
 def _load_model(path: str, final: bool):
@@ -354,7 +346,6 @@ def _play(args: argparse.Namespace) -> int:
     source = args.config or "command line"
     config = load_config(args.config).with_overrides("run", seed=args.seed, track=args.track)
     config.check(source)
-    _check_sizes(config, source)
     if args.load:
         _load_model(args.load, args.final)  # a bad model fails here, in one line
     track = Track.from_file(config.run.track) if config.run.track else None

@@ -20,6 +20,12 @@ from racer.files import atomic_write_text, read_text
 from racer.reward import REWARDS
 
 UPDATES_PER = ("car_step", "tick")
+MAX_NETWORKS = 10_000
+"""The most networks (cars) in one population: 250 times the paper's 40."""
+MAX_VALUES = 20_000_000
+"""The most parameters in one population, networks times parameters each (160 MB of
+float64; the EA holds a few copies while it breeds): the paper's 40 networks of 48 have
+1,920, and 40 networks of 500,000 parameters still fit."""
 
 
 @dataclass(frozen=True)
@@ -54,8 +60,8 @@ class EvolutionConfig:
     """First-generation weights are uniform in [-init_scale, init_scale]."""
 
     def check(self, source: str) -> None:
-        _require(source, "evolution.population", 2 <= self.population <= 10_000,
-                 "a whole number from 2 to 10,000")
+        _require(source, "evolution.population", 2 <= self.population <= MAX_NETWORKS,
+                 f"a whole number from 2 to {MAX_NETWORKS:,}")
         _require(source, "evolution.parents", 1 <= self.parents <= self.population,
                  f"a whole number from 1 to population ({self.population})")
         _require(source, "evolution.mutation_rate", self.mutation_rate >= 0.0, "a number >= 0")
@@ -71,9 +77,9 @@ class EvolutionConfig:
                  "a list of layer sizes from 6 to 2, e.g. [6, 4, 4, 2]")
         weights = sum(a * b + (b if self.biases else 0)
                       for a, b in zip(self.shape[:-1], self.shape[1:], strict=True))
-        _require(source, "evolution.shape", self.population * weights <= 20_000_000,
+        _require(source, "evolution.shape", self.population * weights <= MAX_VALUES,
                  "layer sizes whose parameters times the population come to at most "
-                 "20,000,000")
+                 f"{MAX_VALUES:,}")
         _require(source, "evolution.hidden", self.hidden in ("linear", "tanh", "relu", "sigmoid"),
                  "linear, tanh, relu or sigmoid")
 

@@ -16,12 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from racer.agents.base import Brain
-from racer.agents.mlp import MAX_NETWORKS, MLPPopulation, genome_size, too_big
+from racer.agents.mlp import MLPPopulation, genome_size
 from racer.agents.models import NETWORK_FILE, save_network
 from racer.agents.network import NetworkBrain
 from racer.car.params import CarParams
 from racer.config import EvolutionConfig
-from racer.errors import ConfigError
 from racer.world import rank
 
 INIT, BREED = 0xE0, 0xE1
@@ -50,18 +49,6 @@ def breed(parents: np.ndarray, size: int, config: EvolutionConfig,
     return np.concatenate([keep, mutate(children, config, rng)])
 
 
-def check_sizes(config: EvolutionConfig, source: str = "config") -> None:
-    """ConfigError naming ``source`` and the key when the population is too big to allocate
-    (racer.agents.mlp.MAX_NETWORKS networks, MAX_VALUES parameters in all)."""
-    if config.population > MAX_NETWORKS:
-        raise ConfigError(f"{source}: evolution.population = {config.population:,}; allowed: "
-                          f"at most {MAX_NETWORKS:,}")
-    problem = too_big(config.population, config.shape, config.biases)
-    if problem is not None:
-        raise ConfigError(f"{source}: evolution.shape = {list(config.shape)}: {problem} "
-                          "(population x parameters a network)")
-
-
 class Evolution(Brain):
     """A population of ``config.population`` networks that evolves after every generation."""
 
@@ -70,7 +57,6 @@ class Evolution(Brain):
 
     def __init__(self, config: EvolutionConfig, seed: int = 0,
                  params: CarParams | None = None) -> None:
-        check_sizes(config)
         self.config = config
         self.seed = seed
         self.params = params or CarParams()

@@ -16,16 +16,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from racer.car.fast import AVAILABLE as NUMBA
+from racer.config import MAX_NETWORKS, MAX_VALUES
 
 HIDDEN = ("linear", "tanh", "relu", "sigmoid")
 """Hidden-layer activations; the output layer is always a sigmoid."""
 
-MAX_NETWORKS = 10_000
-"""The most networks (cars) in one population: 250 times the paper's 40."""
-MAX_VALUES = 20_000_000
-"""The most parameters in one population, networks times parameters each (160 MB of
-float64; the EA holds a few copies while it breeds): the paper's 40 networks of 48 have
-1,920, and 40 networks of 500,000 parameters still fit."""
 
 
 def genome_size(shape: Sequence[int], biases: bool) -> int:

@@ -52,7 +52,7 @@ def start(config: Config, out: str | os.PathLike[str], force: bool = False) -> R
         if track is not None:
             track.save(run_dir.path / TRACK)
         run_dir.save_state(brain.state())  # resumable from the very start
-        return _ready(config, brain, run_dir, None, _track(config, run_dir.path))
+        return _ready(config, brain, run_dir, None, _track(config, run_dir.path), 0)
 
 
 def resume(path: str | os.PathLike[str], generations: int | None = None,
@@ -68,7 +68,7 @@ def resume(path: str | os.PathLike[str], generations: int | None = None,
         track = _track(config, run_dir.path)
         validates = bool(config.run.validate_every) and VALIDATION_COLUMN in history.columns
         run_dir.open_history(history, history_columns(brain, validates))  # the first write
-        return _ready(config, brain, run_dir, history, track)
+        return _ready(config, brain, run_dir, history, track, int(state["index"]))
 
 
 def _track(config: Config, folder: Path) -> Track | None:
@@ -89,14 +89,15 @@ def _closed_on_error(run_dir: RunDir) -> Iterator[None]:
         raise
 
 
-def _ready(config: Config, brain, run_dir: RunDir, history, track: Track | None) -> Run:
+def _ready(config: Config, brain, run_dir: RunDir, history, track: Track | None,
+           start_index: int) -> Run:
     kind = registry.of_config(config)
     validates = config.run.validate_every and (history is None
                                                or VALIDATION_COLUMN in history.columns)
     validation = (Validation(config.run.validate_every, config.run.validation_tracks)
                   if validates else None)
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
-                      start_index=int(brain.state()["index"]), history=history,
+                      start_index=start_index, history=history,
                       validation=validation)
     return Run(session, run_dir, getattr(config.run, kind.runs_key), kind.unit)
 
