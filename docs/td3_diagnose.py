@@ -16,9 +16,9 @@ import argparse
 import sys
 
 import numpy as np
-import torch
 
-from racer.agents.td3 import TD3, load_payload
+from racer.agents.learner import TD3, load_actor_state, load_critics_state
+from racer.agents.td3 import load_payload
 from racer.config import TD3Config
 from racer.training.evaluate import evaluation_tracks
 from racer.world import EPISODE_TICKS, World
@@ -30,11 +30,11 @@ def learner(path) -> TD3:
                        critic_hidden=tuple(payload["critic_hidden"]),
                        twin_critics=payload["twin_critics"], memory=1)
     td3 = TD3(config)
-    td3.load_state_dict(payload)
+    load_actor_state(td3.actor, payload["actor"])  # any version: the optimizers are not read
+    load_critics_state(td3.critics, payload["critics"])
     return td3
 
 
-@torch.no_grad()
 def drive(td3: TD3, tracks) -> dict:
     scores, crashes, before_crash = [], [], []
     actions, saturated, q1, gap = [], [], [], []
@@ -42,17 +42,17 @@ def drive(td3: TD3, tracks) -> dict:
         world = World(track, 1, max_ticks=EPISODE_TICKS)
         obs, done, last = world.observe(), False, None
         while not done:
-            s = torch.as_tensor(obs, dtype=torch.float32)
-            pre = td3.actor[:-1](s)
-            a = torch.tanh(pre)
-            q = td3.critics(s, a)[:, :, 0]
-            q1.append(float(q[0, 0]))
-            gap.append(float(q[0, 0] - q[-1, 0]))
-            saturated.append(float((pre.abs() > 3).any()))
-            actions.append(a.numpy()[0])
+            s = obs.astype(np.float32)
+            pre = td3.actor.nets[0].forward(s)
+            a = np.tanh(pre)
+            q = [float(net.forward(np.concatenate([s, a], axis=1))[0, 0])
+                 for net in td3.critics.nets]
+            q1.append(q[0])
+            gap.append(q[0] - q[-1])
+            saturated.append(float((np.abs(pre) > 3).any()))
+            actions.append(a[0])
             last = obs[0].copy()
-            obs, _, crashed, done = world.step(
-                np.stack([a[:, 0].numpy(), (a[:, 1].numpy() + 1) / 2], axis=1))
+            obs, _, crashed, done = world.step(np.stack([a[:, 0], (a[:, 1] + 1) / 2], axis=1))
             if crashed[0]:
                 before_crash.append(last)
         scores.append(int(world.score[0]))

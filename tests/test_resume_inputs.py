@@ -94,13 +94,18 @@ def test_an_edited_history_header_is_refused(made, tmp_path, capsys, old, new):
     refused_resume(capsys, run, run / "history.csv", "header")
 
 
-def test_an_old_state_whose_model_lacks_its_optimizer_is_refused(made, tmp_path, capsys):
+def test_a_run_of_the_torch_learner_is_refused_and_its_model_still_drives(made, tmp_path,
+                                                                          capsys):
+    """racer before the numpy learner: a state.npz of only the index (older still), or a
+    checkpoint with torch's optimizers; its model.pt (version 2) still evaluates."""
     run = copy(made, tmp_path)
-    np.savez(run / "state.npz", index=np.array(2))  # racer before the checkpoint held all
+    np.savez(run / "state.npz", index=np.array(2))
+    refused_resume(capsys, run, run, "older racer", "start the run afresh")
     payload = torch.load(run / "model.pt", weights_only=True)
-    del payload["actor_opt"]
-    torch.save(payload, run / "model.pt")
-    refused_resume(capsys, run, run / "model.pt", "actor_opt")
+    payload["version"] = 2
+    payload["actor_opt"] = payload.pop("actor_adam")
+    torch.save(payload, run / "old.pt")
+    assert main(["eval", str(run / "old.pt"), "--tracks", "1"]) == 0
 
 
 @pytest.mark.parametrize("brain", ["ddpg", "ea"])

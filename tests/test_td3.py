@@ -29,48 +29,43 @@ def filled(config: TD3Config, n: int = 64, seed: int = 0) -> TD3:
 
 def test_the_target_is_the_clipped_double_q_formula():
     learner = filled(replace(SMALL, target_noise=0.0))
-    reward = torch.tensor([[1.0], [-2.0], [0.5]])
-    next_obs = torch.rand(3, 6)
-    done = torch.tensor([[0.0], [1.0], [0.0]])
-    with torch.no_grad():
-        a = learner.actor_target(next_obs)
-        x = torch.cat([next_obs, a], dim=1)
-        q = []
-        for k in range(2):  # each critic by hand, from its stacked weights
-            h = x
-            layers = list(zip(learner.critics_target.weights, learner.critics_target.biases,
-                              strict=True))
-            for i, (w, b) in enumerate(layers):
-                h = h @ w[k] + b[k]
-                if i < len(layers) - 1:
-                    h = torch.relu(h)
-            q.append(h)
-        expected = reward + 0.99 * (1 - done) * torch.min(q[0], q[1])
-    torch.testing.assert_close(learner.target_values(reward, next_obs, done), expected)
+    reward = np.array([[1.0], [-2.0], [0.5]], np.float32)
+    next_obs = np.random.default_rng(1).random((3, 6), dtype=np.float32)
+    done = np.array([[0.0], [1.0], [0.0]], np.float32)
+    x = np.concatenate([next_obs, learner.act_target(next_obs)], axis=1)
+    q = []
+    for critic in learner.critics_target.nets:  # each critic by hand, from its layers
+        h = x
+        for i, (w, b) in enumerate(critic.layers):
+            h = h @ w + b
+            if i < len(critic.layers) - 1:
+                h = np.maximum(h, 0.0)
+        q.append(h)
+    expected = reward + 0.99 * (1 - done) * np.minimum(q[0], q[1])
+    np.testing.assert_allclose(learner.target_values(reward, next_obs, done), expected,
+                               rtol=1e-6)
     assert learner.target_values(reward, next_obs, done)[1, 0] == -2.0  # a crash: no bootstrap
 
 
 def test_ddpg_uses_its_one_critic():
     learner = filled(replace(SMALL, target_noise=0.0).as_ddpg())
-    assert len(learner.critics.weights[0]) == 1
-    next_obs, reward, done = torch.rand(4, 6), torch.zeros(4, 1), torch.zeros(4, 1)
-    with torch.no_grad():
-        q = learner.critics_target(next_obs, learner.actor_target(next_obs))[0]
-    torch.testing.assert_close(learner.target_values(reward, next_obs, done), 0.99 * q)
+    assert learner.critics.k == 1
+    next_obs = np.random.default_rng(2).random((4, 6), dtype=np.float32)
+    reward, done = np.zeros((4, 1), np.float32), np.zeros((4, 1), np.float32)
+    x = np.concatenate([next_obs, learner.act_target(next_obs)], axis=1)
+    q = learner.critics_target.nets[0].forward(x)
+    np.testing.assert_allclose(learner.target_values(reward, next_obs, done), 0.99 * q,
+                               rtol=1e-6)
 
 
 def test_the_actor_and_targets_move_only_every_d_critic_steps():
     learner = filled(replace(SMALL, policy_delay=3))
-    snapshot = lambda m: [p.detach().clone() for p in m.parameters()]  # noqa: E731
     moved = []
     for _ in range(6):
-        actor, target = snapshot(learner.actor), snapshot(learner.critics_target)
+        actor, target = learner.actor.params.copy(), learner.critics_target.params.copy()
         learner.update()
-        changed = any(not torch.equal(a, b)
-                      for a, b in zip(actor, learner.actor.parameters(), strict=True))
-        target_changed = any(not torch.equal(a, b) for a, b in
-                             zip(target, learner.critics_target.parameters(), strict=True))
-        assert changed == target_changed
+        changed = not np.array_equal(actor, learner.actor.params)
+        assert changed == (not np.array_equal(target, learner.critics_target.params))
         moved.append(changed)
     assert moved == [False, False, True, False, False, True]
     assert learner.critic_updates == 6 and learner.actor_updates == 2
@@ -79,15 +74,22 @@ def test_the_actor_and_targets_move_only_every_d_critic_steps():
 def test_smoothing_noise_stays_clipped():
     learner = TD3(replace(SMALL, target_noise=10.0, target_noise_clip=0.5))
     noise = learner.smoothing_noise((10_000, 2))
-    assert noise.abs().max() <= 0.5 and (noise.abs() == 0.5).float().mean() > 0.9
+    assert np.abs(noise).max() <= 0.5 and (np.abs(noise) == 0.5).mean() > 0.9
 
 
 def test_hard_target_updates_copy_the_online_networks():
     learner = filled(replace(SMALL, target_update="hard", policy_delay=1))
     learner.update()
-    for p, tp in zip(learner.actor.parameters(), learner.actor_target.parameters(),
-                     strict=True):
-        assert torch.equal(p, tp)
+    assert np.array_equal(learner.actor.params, learner.actor_target.params)
+    assert np.array_equal(learner.critics.params, learner.critics_target.params)
+
+
+def test_soft_target_updates_move_a_tau_of_the_way():
+    learner = filled(replace(SMALL, tau=0.25, policy_delay=1))
+    target = learner.actor_target.params.copy()
+    learner.update()
+    np.testing.assert_allclose(learner.actor_target.params,
+                               target + 0.25 * (learner.actor.params - target), rtol=1e-5)
 
 
 def test_ou_noise_has_its_stationary_statistics_and_resets():
@@ -204,12 +206,11 @@ def test_the_tanh_penalty_pulls_a_saturated_actor_back():
     the penalty the pre-activations shrink, without it they barely move."""
     def pre_after(penalty: float) -> float:
         learner = filled(replace(SMALL, tanh_penalty=penalty, policy_delay=1, actor_lr=1e-2))
-        with torch.no_grad():
-            learner.actor[-2].bias.fill_(6.0)
+        learner.actor.nets[0].layers[-1][1][:] = 6.0  # the output layer's biases
         for _ in range(50):
             learner.update()
-        with torch.no_grad():
-            return float(learner.actor[:-1](torch.rand(64, 6)).mean())
+        obs = np.random.default_rng(0).random((64, 6), dtype=np.float32)
+        return float(learner.actor.nets[0].forward(obs).mean())
     assert pre_after(0.1) < pre_after(0.0) - 1.0
 
 
@@ -224,12 +225,11 @@ def _actor_score_before_and_after(seed: int, updates: int = 4000) -> tuple[int, 
     config = replace(TD3Config(), cars=8, batch_size=128, warmup=300, learning_starts=300,
                      updates=4, updates_per="tick", actor_lr=5e-4, critic_lr=5e-4)
     brain = TD3Brain(config, seed=seed)
-    actor = ActorBrain(brain.learner.actor, brain.params)  # drives the live weights
-    before = evaluate(actor, [track], max_ticks=200)["scores"][0]
+    before = evaluate(brain.driver(), [track], max_ticks=200)["scores"][0]
     session = Session(brain, seed=seed, track=track, max_ticks=200)
     # 80 episodes: a cap only for a learner that never updates (4,000 updates take 8-20)
     session.run(80, should_stop=lambda: brain.learner.critic_updates >= updates)
-    return before, evaluate(actor, [track], max_ticks=200)["scores"][0]
+    return before, evaluate(brain.driver(), [track], max_ticks=200)["scores"][0]
 
 
 def test_a_short_seeded_run_on_a_fixed_track_raises_the_score():
@@ -239,7 +239,6 @@ def test_a_short_seeded_run_on_a_fixed_track_raises_the_score():
     4,000 12-13, so 8 leaves margin both ways, and the median of three seeds survives one
     that a torch upgrade or another CPU makes unlucky. Broken learning stays at 0-3: no
     update, a frozen actor (or actor_lr 1e-7), a zero or reward-free target, gamma 0."""
-    torch.set_num_threads(1)
     before, after = zip(*(_actor_score_before_and_after(seed) for seed in (0, 1, 2)),
                         strict=True)
     assert np.median(before) <= 4, f"the untrained actor already drives: {before}"

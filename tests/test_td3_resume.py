@@ -187,17 +187,21 @@ def test_without_the_memory_a_killed_run_resumes_with_counters_that_match_its_we
     assert not (out / "memory.npz").exists()
 
 
-def test_an_older_racers_state_resumes_unless_its_model_is_a_step_ahead(tmp_path):
-    """Before the checkpoint, state.npz held only the index, the learner lay in model.pt."""
+def test_an_older_racers_state_is_refused_unless_nothing_was_learned(tmp_path):
+    """Before the checkpoint, state.npz held only the index and the torch learner lay in
+    model.pt: this learner cannot continue it. Stopped before its first episode, nothing was
+    learned and the run starts."""
     out = tmp_path / "run"
     run = start(toml(tmp_path, memory=False), out)
     train.go(run, should_stop=lambda: len(run.session.history) >= 2)
-    np.savez(out / "state.npz", index=np.array(2))  # whole
-    train.go(train.resume(out, episodes=3))
-    assert len(rows(out)) == 3 and load_payload(out / "model.pt")["episode"] == 3
-    np.savez(out / "state.npz", index=np.array(2))  # killed between model.pt and it
-    with pytest.raises(RacerError, match="model.pt is of episode 3 but state.npz of 2"):
+    np.savez(out / "state.npz", index=np.array(2))
+    with pytest.raises(RacerError, match="older racer.*start the run afresh"):
         train.resume(out)
+    (out / "model.pt").unlink()
+    (out / "history.csv").write_text((out / "history.csv").read_text().splitlines()[0] + "\n")
+    np.savez(out / "state.npz", index=np.array(0))
+    train.go(train.resume(out, episodes=1))
+    assert len(rows(out)) == 1 and load_payload(out / "model.pt")["episode"] == 1
 
 
 def test_validation_draws_nothing_from_the_training_random_states(tmp_path):

@@ -1,12 +1,5 @@
-"""TD3 (Fujimoto, van Hoof and Meger 2018) and DDPG, for N cars sharing one memory.
-
-The update (``TD3.update``) follows the paper's Algorithm 1 line by line:
-- target policy smoothing: a' = clip(mu'(s') + clip(N(0, sigma), -c, c), -1, 1);
-- clipped double-Q target: y = r + gamma * (1 - done) * min(Q1'(s', a'), Q2'(s', a'));
-- both critics regress on y (weighted by the importance weights of prioritized replay);
-- every d critic updates: the actor ascends Q1(s, mu(s)) and the targets follow, softly
-  (tau) or by a hard copy.
-DDPG is the same machinery with one critic, no smoothing and d = 1.
+"""TD3 and DDPG as brains: N cars, one actor, each car its own exploration noise, every
+car's transitions into one memory; the learner and its update: ``racer.agents.learner``.
 
 Actions live in the actor's tanh space, a in [-1, 1]^2; the car gets steer = a0 and
 throttle = (a1 + 1) / 2.
@@ -15,7 +8,7 @@ Resume: ``state()`` is the whole checkpoint, one dict that the run directory wri
 atomically as state.npz: the episode about to run, the learner (weights, targets,
 optimizers), every counter (transitions, which also places the warmup, the update credit)
 and every random state (the brain's numpy generator, which the exploration noise draws from,
-the smoothing noise's torch generator, torch's global one, the OU processes), and with
+the learner's, which the smoothing noise draws from, the OU processes), and with
 ``save_memory`` the replay memory and its sampling generator. model.pt is what eval drives;
 a kill between it and state.npz leaves it one episode ahead, and the resumed run writes that
 episode again. With ``save_memory`` a resumed run is exact: its history is the uninterrupted
@@ -25,7 +18,6 @@ goes on differently (consistently: the counters still match the weights).
 
 from __future__ import annotations
 
-import copy
 import io
 import json
 import os
@@ -37,9 +29,9 @@ import torch
 from torch import nn
 
 from racer.agents.base import Brain
+from racer.agents.learner import TD3, mlp
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
-from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
 from racer.car.params import OBS_SIZE, CarParams, car_table
 from racer.config import TD3Config
 from racer.errors import ConfigError, RacerError
@@ -49,153 +41,18 @@ from racer.reward import Reward
 FORMAT = "racer-td3"
 LEARNER = "learner"
 """state()'s key of the learner, counters and random states: torch.save bytes, as uint8."""
+VERSION = 3
+"""model.pt's version: 3 since the learner is numpy (its optimizers are racer's own Adam);
+an older model.pt drives but cannot continue training."""
+OLDER = ("saved by an older racer, whose learner was torch's: its actor drives (eval, play) "
+         "but training cannot continue from it; start the run afresh")
 MEMORY = "memory_"
 """Prefix of state()'s keys of the replay memory's arrays (with save_memory)."""
-
-
-def mlp(sizes: list[int], out_activation: type[nn.Module] | None = None) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
-        layers.append(nn.Linear(a, b))
-        if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
-    if out_activation is not None:
-        layers.append(out_activation())
-    return nn.Sequential(*layers)
-
-
-class Critics(nn.Module):
-    """k Q networks of (obs, action) -> value (k = 2 for TD3, 1 for DDPG), their weights
-    stacked so that all k run as one batched matmul per layer."""
-
-    def __init__(self, hidden: tuple[int, ...], twin: bool) -> None:
-        super().__init__()
-        k, sizes = (2 if twin else 1), [OBS_SIZE + 2, *hidden, 1]
-        self.weights = nn.ParameterList()
-        self.biases = nn.ParameterList()
-        for a, b in zip(sizes[:-1], sizes[1:], strict=True):
-            bound = 1.0 / a**0.5  # nn.Linear's initialization
-            self.weights.append(nn.Parameter(torch.empty(k, a, b).uniform_(-bound, bound)))
-            self.biases.append(nn.Parameter(torch.empty(k, 1, b).uniform_(-bound, bound)))
-        self._layers = list(zip(self.weights, self.biases, strict=True))  # fast to iterate
-
-    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """(k, B, 1): every critic's value of each (obs, action) of the batch."""
-        layers = self._layers
-        h = torch.cat([obs, action], dim=1).expand(len(layers[0][0]), -1, -1)
-        for i, (w, b) in enumerate(layers):
-            h = torch.baddbmm(b, h, w)
-            if i < len(layers) - 1:
-                h = torch.relu(h)
-        return h
 
 
 def to_car_actions(a: np.ndarray) -> np.ndarray:
     """Tanh-space actions (N, 2) to the car's: steer = a0, throttle = (a1 + 1) / 2."""
     return np.stack([a[:, 0], (a[:, 1] + 1.0) / 2.0], axis=1)
-
-
-class TD3:
-    """The learner: actor, critics, their targets and optimizers, and the memory."""
-
-    def __init__(self, config: TD3Config, seed: int = 0) -> None:
-        self.config = c = config
-        torch.manual_seed(seed)
-        self.generator = torch.Generator().manual_seed(seed)
-        self.actor = mlp([OBS_SIZE, *c.actor_hidden, 2], nn.Tanh)
-        self.critics = Critics(c.critic_hidden, c.twin_critics)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critics_target = copy.deepcopy(self.critics).requires_grad_(False)
-        # fused: one kernel for all parameters, several times faster on these small nets
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, fused=True)
-        self.critic_opt = torch.optim.Adam(self.critics.parameters(), lr=c.critic_lr,
-                                           fused=True)
-        self._pairs = [(list(self.actor.parameters()), list(self.actor_target.parameters())),
-                       (list(self.critics.parameters()), list(self.critics_target.parameters()))]
-        if c.prioritized:
-            self.memory: ReplayBuffer = PrioritizedReplayBuffer(
-                c.memory, alpha=c.per_alpha, beta=c.per_beta, beta_steps=c.per_beta_steps,
-                epsilon=c.per_epsilon, seed=seed)
-        else:
-            self.memory = ReplayBuffer(c.memory, seed=seed)
-        self.critic_updates = 0
-        self.actor_updates = 0
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The actor's tanh-space actions (N, 2) for obs (N, 6), without noise."""
-        with torch.no_grad():
-            return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
-
-    def smoothing_noise(self, shape: tuple[int, ...]) -> torch.Tensor:
-        """Target policy smoothing: N(0, target_noise^2) clipped to +-target_noise_clip."""
-        c = self.config
-        noise = torch.randn(shape, generator=self.generator) * c.target_noise
-        return noise.clamp(-c.target_noise_clip, c.target_noise_clip)
-
-    @torch.no_grad()
-    def target_values(self, reward: torch.Tensor, next_obs: torch.Tensor,
-                      done: torch.Tensor) -> torch.Tensor:
-        """y = r + gamma * (1 - done) * min_k Q_k'(s', clip(mu'(s') + noise, -1, 1)), (B, 1)."""
-        next_action = self.actor_target(next_obs) + self.smoothing_noise((len(next_obs), 2))
-        q_next = self.critics_target(next_obs, next_action.clamp(-1.0, 1.0)).min(dim=0).values
-        return reward + self.config.gamma * (1.0 - done) * q_next
-
-    def update(self) -> float:
-        """One gradient step of the critics (and, every policy_delay, of the actor and the
-        targets) on a batch from memory. Returns the critic loss."""
-        c = self.config
-        b = self.memory.sample(c.batch_size)
-        obs, action = torch.from_numpy(b.obs), torch.from_numpy(b.actions)
-        reward, next_obs = torch.from_numpy(b.rewards)[:, None], torch.from_numpy(b.next_obs)
-        done, weight = torch.from_numpy(b.dones)[:, None], torch.from_numpy(b.weights)[:, None]
-
-        target = self.target_values(reward, next_obs, done)
-        q = self.critics(obs, action)  # (k, B, 1)
-        squared = (q - target) ** 2
-        if c.prioritized:  # importance weights; uniform replay's are all 1
-            squared = squared * weight
-        loss = squared.mean(dim=(1, 2)).sum()
-        self.critic_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        self.critic_opt.step()
-        self.critic_updates += 1
-        if c.prioritized:
-            self.memory.update_priorities(b.indices,
-                                          (q[0] - target).detach().abs().numpy()[:, 0])
-
-        if self.critic_updates % c.policy_delay == 0:
-            pre = self.actor[:-1](obs)  # the actor before its tanh
-            actor_loss = -self.critics(obs, torch.tanh(pre))[0].mean()  # ascend Q1
-            if c.tanh_penalty:
-                actor_loss = actor_loss + c.tanh_penalty * (pre**2).mean()
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
-            self.actor_opt.step()
-            self.actor_updates += 1
-            self._follow_targets()
-        return loss.item()
-
-    def _follow_targets(self) -> None:
-        tau = 1.0 if self.config.target_update == "hard" else self.config.tau
-        with torch.no_grad():
-            for online, target in self._pairs:
-                torch._foreach_lerp_(target, online, tau)
-
-    def state_dict(self) -> dict:
-        return {
-            "actor": self.actor.state_dict(), "critics": self.critics.state_dict(),
-            "actor_target": self.actor_target.state_dict(),
-            "critics_target": self.critics_target.state_dict(),
-            "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
-            "critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
-        }
-
-    def load_state_dict(self, state: dict) -> None:
-        for name in ("actor", "critics", "actor_target", "critics_target", "actor_opt",
-                     "critic_opt"):
-            getattr(self, name).load_state_dict(state[name])
-        self.critic_updates = int(state["critic_updates"])
-        self.actor_updates = int(state["actor_updates"])
 
 
 class TD3Brain(Brain):
@@ -277,8 +134,7 @@ class TD3Brain(Brain):
     def _checkpoint(self) -> dict:
         return {
             **self.learner.state_dict(),
-            "generator": self.learner.generator.get_state(),
-            "torch_rng": torch.get_rng_state(),
+            "learner_rng": self.learner.random_state(),
             "rng": json.dumps(self.rng.bit_generator.state),
             "noise": {k: torch.from_numpy(v) for k, v in self.noise.state_dict().items()},
             "episode": self.episode, "transitions": self.transitions,
@@ -287,7 +143,7 @@ class TD3Brain(Brain):
 
     def driver(self) -> Brain:
         """A frozen copy of the actor, without noise."""
-        return ActorBrain(copy.deepcopy(self.learner.actor).eval(), self.params)
+        return ActorBrain(self.learner.actor_module(), self.params)
 
     def status(self) -> list[str]:
         return [f"replay {len(self.learner.memory):,} transitions, "
@@ -298,7 +154,7 @@ class TD3Brain(Brain):
         optimizers and counters; loadable with torch.load(weights_only=True)."""
         c = self.config
         payload = {
-            "format": FORMAT, "version": 2,
+            "format": FORMAT, "version": VERSION,
             "actor_hidden": list(c.actor_hidden), "critic_hidden": list(c.critic_hidden),
             "twin_critics": c.twin_critics,
             "car": self.params.as_dict(),
@@ -322,12 +178,13 @@ class TD3Brain(Brain):
             raise ValueError(f"a damaged saved state ({short_reason(error, 100)})") from None
 
     def _load_checkpoint(self, index: int, payload: dict) -> None:
+        if "actor_adam" not in payload and "actor_opt" in payload:
+            raise ValueError(OLDER)
         if int(payload["episode"]) != index:
             raise ValueError(f"a damaged saved state (episode {payload['episode']}, "
                              f"index {index})")
         self.learner.load_state_dict(payload)
-        self.learner.generator.set_state(payload["generator"])
-        torch.set_rng_state(payload["torch_rng"])
+        self.learner.load_random_state(payload["learner_rng"])
         self.rng.bit_generator.state = json.loads(payload["rng"])
         self.noise.load_state_dict({k: v.numpy() for k, v in payload["noise"].items()})
         self.episode, self.transitions = index, int(payload["transitions"])
@@ -335,21 +192,17 @@ class TD3Brain(Brain):
         self._episode_updates = int(payload["episode_updates"])
 
     def _load_old_state(self, index: int, model: Path | None) -> None:
-        """A state.npz of racer before the checkpoint held the learner: only the index, the
-        learner in the model file, which must be of the same episode."""
-        if model is None or not model.is_file():
-            self.episode = index  # stopped before its first episode: nothing learned yet
-            return
-        episode = int(load_payload(model).get("episode", -1))
-        if episode != index:
-            raise ValueError(f"{model.name} is of episode {episode} but state.npz of {index} "
-                             "(an older racer stopped between the two): it cannot resume "
-                             "consistently; start the run afresh")
-        self.restore(model)
+        """A state.npz of racer before the checkpoint held the learner: resumable only
+        before its first episode, when nothing was learned yet."""
+        if model is not None and model.is_file():
+            raise ValueError(OLDER)
+        self.episode = index
 
     def restore(self, path: str | os.PathLike[str]) -> None:
         """Continue from a saved model.pt (and memory.npz beside it, when there is one)."""
         payload = load_payload(path)
+        if payload.get("version", 0) < VERSION:
+            raise RacerError(f"{path}: {OLDER}")
         try:
             self.learner.load_state_dict(payload)
             self.episode, self.transitions = int(payload["episode"]), int(payload["transitions"])
