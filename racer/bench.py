@@ -73,11 +73,14 @@ def bench_td3(seconds: float = 3.0, batch: int = 512, seed: int = 0) -> dict:
 
     import torch
 
-    from racer.agents.td3 import TD3
+    from racer.agents.learner import TD3
     from racer.config import TD3Config
+
+    from threadpoolctl import threadpool_limits
 
     pin_to_one_core()
     torch.set_num_threads(1)
+    threadpool_limits(1, user_api="blas")  # as racer train's TD3 runs (registry)
     rng = np.random.default_rng(seed)
     n = 100_000
     data = (rng.random((n, 6), dtype=np.float32), rng.uniform(-1, 1, (n, 2)).astype(np.float32),

@@ -83,10 +83,13 @@ def _evolution(config: Config, seed: int, inputs: Inputs) -> Brain:
 def _td3(ddpg: bool) -> Callable[[Config, int, Inputs], Brain]:
     def build(config: Config, seed: int, inputs: Inputs) -> Brain:
         import torch
+        from threadpoolctl import threadpool_limits
 
         from racer.agents.td3 import TD3Brain
 
-        torch.set_num_threads(1)  # small networks: threads cost more than they bring
+        # small networks: threads cost more than they bring (BLAS's: 10x on one core)
+        torch.set_num_threads(1)
+        threadpool_limits(1, user_api="blas")
         settings = config.td3.as_ddpg() if ddpg else config.td3
         return TD3Brain(settings, seed, config.car)
 
