@@ -9,7 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from racer.agents.replay import Batch, PrioritizedReplayBuffer, ReplayBuffer, SumTree
+from racer.agents.replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
+from racer.agents.sumtree import SumTree
+from racer.car.fast import AVAILABLE as NUMBA
 
 try:
     from scipy.stats import chisquare
@@ -135,10 +137,10 @@ def test_million_transitions_fit_in_100_mb():
 
 
 @settings(max_examples=60, deadline=None)
-@given(capacity=st.integers(1, 300), seed=st.integers(0, 2**32 - 1))
-def test_sum_tree_total_and_find_match_the_leaves(capacity, seed):
+@given(capacity=st.integers(1, 300), seed=st.integers(0, 2**32 - 1), compiled=st.booleans())
+def test_sum_tree_total_and_find_match_the_leaves(capacity, seed, compiled):
     rng = np.random.default_rng(seed)
-    tree = SumTree(capacity)
+    tree = SumTree(capacity, compiled)
     leaves = np.zeros(capacity)
     for _ in range(4):
         # integer values keep every sum exact; repeated indices in one call: the last wins
@@ -158,9 +160,10 @@ def test_sum_tree_total_and_find_match_the_leaves(capacity, seed):
                                       np.searchsorted(cumsum, prefix, side="right"))
 
 
-def test_sum_tree_float_values_find_lands_in_the_range_of_each_sum():
+@pytest.mark.parametrize("compiled", [True, False])
+def test_sum_tree_float_values_find_lands_in_the_range_of_each_sum(compiled):
     rng = np.random.default_rng(1)
-    tree = SumTree(1000)
+    tree = SumTree(1000, compiled)
     values = rng.random(1000) ** 4
     values[rng.random(1000) < 0.2] = 0.0  # empty leaves in between are never found
     tree.set(np.arange(1000), values)
@@ -173,8 +176,25 @@ def test_sum_tree_float_values_find_lands_in_the_range_of_each_sum():
     assert np.all(prefix < cumsum[found] + 1e-9)
 
 
-def test_sum_tree_sum_at_total_gives_the_last_nonempty_leaf():
-    tree = SumTree(4)
+@pytest.mark.skipif(not NUMBA, reason="numba is off: only numpy's path")
+def test_the_compiled_sum_tree_is_numpys_bit_for_bit():
+    """Float priorities with repeated indices, sets and finds interleaved (rounding carries
+    some sums onto empty leaves, the guarded descent's case): the same tree, the same leaves."""
+    rng = np.random.default_rng(2)
+    trees = [SumTree(5000, compiled) for compiled in (True, False)]
+    for step in range(30):
+        indices = rng.integers(0, 5000, 600)
+        values = rng.random(600) ** 6 * (rng.random(600) < 0.7)
+        for tree in trees:
+            tree.set(indices, values)
+        assert np.array_equal(trees[0].tree, trees[1].tree), step
+        prefix = np.concatenate([rng.random(512) * trees[0].total, [trees[0].total] * 3])
+        assert np.array_equal(trees[0].find(prefix), trees[1].find(prefix)), step
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_sum_tree_sum_at_total_gives_the_last_nonempty_leaf(compiled):
+    tree = SumTree(4, compiled)
     tree.set(np.arange(4), np.array([1.0, 2.0, 0.0, 0.0]))
     np.testing.assert_array_equal(tree.find(np.array([0.0, 0.999, 1.0, 2.999, 3.0, 5.0])),
                                   [0, 0, 1, 1, 1, 1])

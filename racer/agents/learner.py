@@ -179,6 +179,14 @@ class TD3:
         self.rng.bit_generator.state = json.loads(state)
 
 
+def numpy_actor(actor: nn.Sequential) -> Group:
+    """The numpy copy of a torch actor of mlp's layout (Linear layers, ReLU between)."""
+    linears = [m for m in actor if isinstance(m, nn.Linear)]
+    group = Group(1, [linears[0].in_features, *(m.out_features for m in linears)])
+    load_actor_state(group, actor.state_dict())
+    return group
+
+
 def actor_state(group: Group) -> dict[str, torch.Tensor]:
     """The actor's weights as nn.Sequential's state_dict of mlp(sizes, nn.Tanh)."""
     state = {}

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from racer.agents.sumtree import SumTree
+
 
 @dataclass(frozen=True, slots=True)
 class Batch:
@@ -200,97 +202,6 @@ class ReplayBuffer:
         self._size = n
         self.position = int(state["position"])
         _rng_from_array(self.rng, state["rng"])
-
-
-class SumTree:
-    """A binary tree over `capacity` non-negative leaves, each node the sum of its children.
-
-    Array-backed, float64: `tree` (2 * P,) with P = capacity rounded up to a power of two;
-    the root is `tree[1]`, node k has children 2k and 2k + 1, leaf i is `tree[P + i]`.
-    Leaves past `capacity` stay 0. `set` and `find` take whole batches and loop only over
-    the log2(P) levels.
-    """
-
-    def __init__(self, capacity: int) -> None:
-        if capacity < 1:
-            raise ValueError(f"sum tree capacity must be at least 1, got {capacity}")
-        self.capacity = int(capacity)
-        self.depth = (self.capacity - 1).bit_length()  # levels below the root
-        self.leaf_offset = 1 << self.depth  # P
-        self.tree = np.zeros(2 * self.leaf_offset, dtype=np.float64)
-
-    @property
-    def total(self) -> float:
-        """Sum of all leaves."""
-        return float(self.tree[1])
-
-    @property
-    def nbytes(self) -> int:
-        return self.tree.nbytes
-
-    def _check_indices(self, indices: np.ndarray) -> np.ndarray:
-        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
-        if indices.size and (indices.min() < 0 or indices.max() >= self.capacity):
-            raise IndexError(f"sum tree leaf index out of [0, {self.capacity})")
-        return indices
-
-    def get(self, indices: np.ndarray) -> np.ndarray:
-        """Leaf values (B,) float64 of leaves `indices` (B,)."""
-        return self.tree[self._check_indices(indices) + self.leaf_offset]
-
-    def set(self, indices: np.ndarray, values: np.ndarray | float) -> None:
-        """Set leaves `indices` (B,) to `values` (B,) or a scalar, then recompute every
-        ancestor from its two children. Where an index repeats, its last value wins.
-        """
-        indices = self._check_indices(indices)
-        values = np.broadcast_to(np.asarray(values, dtype=np.float64), indices.shape)
-        if indices.size == 0:
-            return
-        if not np.all(np.isfinite(values)) or values.min() < 0:
-            raise ValueError("sum tree values must be finite and non-negative")
-        # the last occurrence of each index: unique over the reversed arrays (numpy does not
-        # promise which of repeated indices wins a fancy assignment)
-        unique, first_in_reversed = np.unique(indices[::-1], return_index=True)
-        nodes = unique + self.leaf_offset
-        self.tree[nodes] = values[::-1][first_in_reversed]
-        pairs = self.tree.reshape(-1, 2)  # row k: the children (2k, 2k + 1) of node k
-        for _ in range(self.depth):
-            nodes >>= 1
-            # each parent is recomputed from its children, never changed by a delta, so a
-            # parent listed twice (two of its leaves changed) is just written twice, the same
-            children = np.take(pairs, nodes, axis=0)  # (B, 2)
-            self.tree[nodes] = children[:, 0] + children[:, 1]
-
-    def find(self, prefix_sums: np.ndarray) -> np.ndarray:
-        """Leaf indices (B,) int64 whose cumulative range [c_{i-1}, c_i) holds each of
-        `prefix_sums` (B,) in [0, total), i.e. what
-        `np.searchsorted(np.cumsum(leaves), prefix_sums, side="right")` gives. A sum at or
-        past the total gives the last leaf of positive value.
-
-        All points descend together, one level at a time: at each node go right, less the
-        left child's mass, when the sum is at least that mass.
-        """
-        s = np.array(prefix_sums, dtype=np.float64).reshape(-1)
-        nodes = self._descend(s.copy(), guarded=False)
-        # rounding can carry a sum just past a subtree's mass, onto an empty leaf at its end;
-        # those rare points go down again, stepping right only into subtrees of positive mass
-        empty = self.tree[nodes] <= 0.0
-        if empty.any():
-            nodes[empty] = self._descend(s[empty], guarded=True)
-        return nodes - self.leaf_offset
-
-    def _descend(self, s: np.ndarray, guarded: bool) -> np.ndarray:
-        """Tree nodes (B,) of the leaves reached from the root by the sums `s` (B,) (spent)."""
-        nodes = np.ones(s.shape, dtype=np.int64)
-        for _ in range(self.depth):
-            left = nodes << 1
-            left_mass = self.tree[left]
-            go_right = s >= left_mass
-            if guarded:
-                go_right &= self.tree[left + 1] > 0.0
-            s -= left_mass * go_right
-            nodes = left + go_right
-        return nodes
 
 
 class PrioritizedReplayBuffer(ReplayBuffer):

@@ -29,7 +29,7 @@ import torch
 from torch import nn
 
 from racer.agents.base import Brain
-from racer.agents.learner import TD3, mlp
+from racer.agents.learner import TD3, mlp, numpy_actor
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.car.params import OBS_SIZE, CarParams, car_table
@@ -52,7 +52,10 @@ MEMORY = "memory_"
 
 def to_car_actions(a: np.ndarray) -> np.ndarray:
     """Tanh-space actions (N, 2) to the car's: steer = a0, throttle = (a1 + 1) / 2."""
-    return np.stack([a[:, 0], (a[:, 1] + 1.0) / 2.0], axis=1)
+    car = np.empty(a.shape, dtype=np.float64)
+    car[:, 0] = a[:, 0]
+    car[:, 1] = (a[:, 1] + 1.0) / 2.0
+    return car
 
 
 class TD3Brain(Brain):
@@ -224,15 +227,16 @@ class TD3Brain(Brain):
 
 
 class ActorBrain(Brain):
-    """A trained TD3 / DDPG actor driving, without noise: for eval and the window."""
+    """A trained TD3 / DDPG actor (mlp's nn.Sequential, as load_actor gives) driving,
+    without noise: for eval, validation and the window. It drives a numpy copy: a torch
+    call per tick cost more than the tick itself."""
 
-    def __init__(self, actor: nn.Module, params: CarParams, n_cars: int = 1) -> None:
+    def __init__(self, actor: nn.Sequential, params: CarParams, n_cars: int = 1) -> None:
         self.actor, self.params, self.n_cars = actor, params, n_cars
+        self._net = numpy_actor(actor).nets[0]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            a = self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
-        return to_car_actions(a)
+        return to_car_actions(np.tanh(self._net.forward(np.asarray(obs, dtype=np.float32))))
 
 
 def _to_bytes(payload: dict) -> np.ndarray:
