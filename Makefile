@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench clean
+.PHONY: run test bench wheel-check clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/racer bench sim
+
+# the wheel in a fresh venv, run from outside the checkout (CI runs it after make test)
+wheel-check:
+	bash .ci/wheel_check
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

@@ -72,11 +72,10 @@ def bench_td3(seconds: float = 3.0, batch: int = 512, seed: int = 0) -> dict:
     from dataclasses import replace
 
     import torch
+    from threadpoolctl import threadpool_limits
 
     from racer.agents.learner import TD3
     from racer.config import TD3Config
-
-    from threadpoolctl import threadpool_limits
 
     pin_to_one_core()
     torch.set_num_threads(1)

@@ -35,25 +35,29 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from racer import __version__
     from racer.agents import registry
 
     parser = argparse.ArgumentParser(
         prog="racer",
         description="Cars learn to race on random tile tracks. With no command: play.",
     )
+    parser.add_argument("--version", action="version", version=f"racer {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     play = sub.add_parser("play", help="open the window: pick a brain, watch cars learn",
                           description="Open the window. Without --brain or --load it starts "
-                          "at the picker. F1 in the window lists the keys.")
+                          "at the picker (--headless: races the config's brain, else ea). F1 "
+                          "in the window lists the keys.")
     _brain_argument(play, registry.BRAINS, "start this brain at once (--agent is the old name): "
                     + ", ".join(f"{k.name} ({k.title})" for k in registry.BRAINS))
     play.add_argument("--load", metavar="PATH",
                       help="watch this model: a run directory, model.npz or original save")
     play.add_argument("--final", action="store_true",
                       help="--load RUN: its latest model, not its best by validation")
-    play.add_argument("--config", metavar="TOML",
-                      help="settings, as racer train takes them (default: the built-in ones)")
+    play.add_argument("--config", metavar="NAME|TOML",
+                      help="settings, a preset's name or a TOML file, as racer train takes them "
+                      "(default: the built-in ones)")
     play.add_argument("--seed", type=int, help="run and track seed (default: the config's, 0)")
     play.add_argument("--speed", default="1", choices=["0.5", "1", "2", "4", "8", "16", "32",
                                                        "64", "max"],
@@ -75,8 +79,11 @@ def build_parser() -> argparse.ArgumentParser:
     _brain_argument(train, [k for k in registry.BRAINS if k.trains],
                     "the brain that learns (default: the config's, else ea; --agent is the "
                     "old name)")
-    train.add_argument("--config", metavar="TOML",
-                       help="settings (default: configs/ea.toml's, built in)")
+    train.add_argument("--config", metavar="NAME|TOML",
+                       help="settings: a preset's name (ea_paper; see --list-configs) or a "
+                       "TOML file (default: the ea preset's, built in)")
+    train.add_argument("--list-configs", action="store_true",
+                       help="list the presets that --config NAME takes, and stop")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
     train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default 200)")
     train.add_argument("--cars", type=int,
@@ -159,6 +166,13 @@ def _train(args: argparse.Namespace) -> int:
     from racer.training import train
     from racer.training.rundir import default_run_dir
 
+    if args.list_configs:
+        from racer import presets
+
+        width = max(map(len, presets.names()))
+        for name in presets.names():
+            print(f"{name:<{width}}  {presets.summary(name)}")
+        return 0
     for name in ("generations", "episodes"):
         if getattr(args, name) is not None:
             _positive(getattr(args, name), name)
@@ -350,6 +364,8 @@ def _play(args: argparse.Namespace) -> int:
         _load_model(args.load, args.final)  # a bad model fails here, in one line
     track = Track.from_file(config.run.track) if config.run.track else None
     brain = registry.watcher().name if args.load else args.brain
+    if args.headless and brain is None:  # no one to click the picker: the config's brain
+        brain = registry.trainer(config, source).name
     speed = args.speed if args.speed == "max" else float(args.speed)
     if speed != "max" and speed.is_integer():
         speed = int(speed)

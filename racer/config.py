@@ -14,6 +14,7 @@ from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from racer import presets
 from racer.car.params import CarParams
 from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
@@ -262,9 +263,11 @@ class Config:
 
 
 def load_config(path: str | os.PathLike[str] | None) -> Config:
-    """The defaults, overlaid with the TOML file at path (when given), checked."""
+    """The defaults, overlaid with the TOML file at path (when given), checked. A name that
+    is no file, such as ``ea_paper``, is the preset of that name (racer/presets.py)."""
     if path is None:
         return Config().check()
+    path = presets.resolve(path, "--config")
     source = str(path)
     text = read_text(path, "a TOML file", ConfigError)
     try:

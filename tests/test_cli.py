@@ -31,10 +31,14 @@ def test_play_headless_runs_the_window_and_measures_it(tmp_path, capsys):
     assert shot.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_play_headless_without_a_mode_pictures_the_picker(tmp_path, capsys):
-    shot = tmp_path / "picker.png"
-    assert main(["play", "--headless", "--screenshot", str(shot), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["brain"] == "picker" and shot.exists()
+def test_play_headless_without_a_brain_races_the_configs_brain_else_ea(tmp_path, capsys):
+    assert main(["play", "--headless", "--ticks", "100", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["brain"] == "ea" and result["ticks"] >= 100  # no one clicks the picker
+    config = tmp_path / "ddpg.toml"
+    config.write_text('[run]\nbrain = "ddpg"\n')
+    assert main(["play", "--headless", "--config", str(config), "--ticks", "40", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["brain"] == "ddpg"
 
 
 def test_play_without_a_display_says_so_and_runs_the_headless_demo():

@@ -16,7 +16,7 @@ ROOT = Path(__file__).parent.parent / "racer"
 
 LAYERS = {
     "racer": 0, "racer.errors": 0,
-    "racer.files": 1,
+    "racer.files": 1, "racer.presets": 1,
     "racer.car": 2,
     "racer.track": 3,
     "racer.world": 4, "racer.reward": 4,
@@ -25,7 +25,7 @@ LAYERS = {
     "racer.training": 7,
     "racer.ui": 8,
     "racer.env": 9, "racer.bench": 9,
-    "racer.cli": 10, "racer.__main__": 10,
+    "racer.cli": 10, "racer.__main__": 11,
 }
 """Each module's layer (by its longest listed prefix): a module imports only from its own
 layer or below, and within its own layer only from its own package."""

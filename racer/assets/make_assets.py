@@ -1,6 +1,7 @@
-"""Draw racer's own sprites with numpy and write them as PNG next to this script.
+"""Draw racer's own sprites with numpy and write them as PNG next to this script, where
+racer loads them as package data (racer/ui/render.py).
 
-Run ``python assets/make_assets.py``: it writes
+Run ``python racer/assets/make_assets.py``: it writes
 
 - ``car.png``: a 64 x 36 px top-down car facing +x on a transparent background. The body
   is white and light grey so that the game tints each car with ``sprite.color``

@@ -5,7 +5,8 @@ job (training/tune.py); nothing here imports Ray.
 A spec, TOML::
 
     [sweep]
-    base = "configs/ea.toml"    # every trial starts from it (relative: to the spec, else cwd)
+    base = "configs/ea.toml"    # every trial starts from it (relative: to the spec, else cwd;
+                                # a name such as "ea" with neither: that preset)
     seeds = [0, 1, 2, 3, 4]     # run seeds: one trial per setting and seed
     eval_tracks = 30            # racer eval's tracks, seeds 0..29, never trained on
     retries = 1                 # a failing trial runs again up to this many times
@@ -29,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from racer import presets
 from racer.config import Config, config_from_dict
 from racer.errors import ConfigError
 from racer.files import atomic_write_text, read_text
@@ -139,9 +141,10 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
 
 def _base(spec: Path, base: str, source: str) -> dict:
     """The base config's TOML tables; a relative path is taken from the spec's folder, else
-    from the working directory."""
+    from the working directory; a name that is neither (``td3_5cars``) is that preset."""
     candidates = [Path(base)] if Path(base).is_absolute() else [spec.parent / base, Path(base)]
-    path = next((p for p in candidates if p.is_file()), candidates[-1])
+    path = next((p for p in candidates if p.is_file()), None)
+    path = path or presets.resolve(base, f"{source}: sweep.base =")
     text = read_text(path, "a config file", ConfigError)
     try:
         data = tomllib.loads(text)

@@ -31,7 +31,7 @@ from racer.ui.camera import Camera
 from racer.ui.display import gl_config
 from racer.ui.hud import Hud, Overlay, race_status
 from racer.ui.menu import Menu
-from racer.ui.render import ASSETS, CarsView, DebugView, TrackView
+from racer.ui.render import ASSETS, CarsView, DebugView, TrackView, load_image
 from racer.world import TICKS_PER_SECOND
 
 TICK = 1.0 / TICKS_PER_SECOND
@@ -70,10 +70,8 @@ class App(pyglet.window.Window):
                          visible=visible, vsync=False, config=gl_config())
         self.options = options
         pyglet.gl.glClearColor(0.11, 0.13, 0.15, 1.0)
-        icon = ASSETS / "icon.png"
-        if icon.is_file():
-            with open(icon, "rb") as file:
-                self.set_icon(pyglet.image.load(str(icon), file=file))
+        if (ASSETS / "icon.png").is_file():
+            self.set_icon(load_image("icon.png"))
         self.keys = key.KeyStateHandler()
         self.push_handlers(self.keys)
         self.menu = Menu([(k.title, k.description) for k in registry.BRAINS])

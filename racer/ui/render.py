@@ -20,7 +20,7 @@ Draw them in that order: track, cars, debug.
 from __future__ import annotations
 
 import math
-from pathlib import Path
+from importlib.resources import files
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,8 +48,15 @@ if TYPE_CHECKING:
     from racer.track import Track
     from racer.world import World
 
-ASSETS = Path(__file__).resolve().parents[2] / "assets"
-"""The sprites and icon made by ``assets/make_assets.py``."""
+ASSETS = files("racer") / "assets"
+"""The sprites and icon made by ``racer/assets/make_assets.py``, package data found through
+importlib.resources."""
+
+
+def load_image(name: str) -> pyglet.image.AbstractImage:
+    """The picture ``name`` of ASSETS (``car.png``, ``icon.png``)."""
+    with (ASSETS / name).open("rb") as file:  # closed here: pyglet leaves a file it opened open
+        return pyglet.image.load(name, file=file)
 
 GRASS: Colour = (86, 164, 78)
 GRASS_STRIPE: Colour = (80, 154, 72)
@@ -203,9 +210,7 @@ class CarsView:
         ring_group = MeshGroup(flat_shader(), order=0)
         car_group = pyglet.graphics.Group(order=1)
         self._label_group = pyglet.graphics.Group(order=2)
-        path = ASSETS / "car.png"
-        with open(path, "rb") as file:  # closed here: pyglet leaves a file it opened open
-            image = pyglet.image.load(str(path), file=file)
+        image = load_image("car.png")
         image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
         self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
                         for _ in range(n_cars)]
