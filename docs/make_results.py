@@ -34,14 +34,33 @@ ROWS = (
     ("td3_paper", "run.episodes=1000", "TD3, paper setup, 1 car, 1000 ep.", "88", "4 h 12 min"),
     ("td3_before", "run.episodes=300 td3.tanh_penalty=0.0 td3.min_episode_updates=0 "
      "run.validation_tracks=10", "TD3, racer's default before issue 11, 1 car, 300 ep.", "", ""),
-    ("td3_default", "run.episodes=200", "TD3, default, 1 car, 200 ep.", "", ""),
-    ("ddpg_default", "run.episodes=200", "DDPG, default, 1 car, 200 ep.", "", ""),
+    ("td3_default_torch", "run.episodes=200", "TD3, default of 44a45b6 (torch learner, "
+     "validation on 20 tracks), 1 car, 200 ep.", "", ""),
+    ("td3_default_numpy200", "run.episodes=200", "TD3, the same on the numpy learner, 1 car, "
+     "200 ep.", "", ""),
+    ("td3_default", "run.episodes=300", "TD3, default (validation on 40 tracks), 1 car, "
+     "300 ep.", "", ""),
+    ("ddpg_default_torch", "run.episodes=200", "DDPG, default of 44a45b6 (torch learner), 1 "
+     "car, 200 ep.", "", ""),
+    ("ddpg_default", "run.episodes=300", "DDPG, default, 1 car, 300 ep.", "", ""),
     ("td3_5cars_per_tick", "run.episodes=350", "TD3, paper setup, 5 cars, an update a tick, "
      "350 ep.", "81", "13 h 22 min"),
     ("td3_5cars", "run.episodes=350", "TD3, paper setup, 5 cars, an update per car and tick, "
      "350 ep.", "76 by ep. 200, 81", "13 h 22 min"),
 )
 """The report's rows: which sweep and setting, and the paper's figures beside ours."""
+
+EARLIER = {
+    "td3_default_torch": "`racer sweep configs/sweeps/td3_default.toml` at 44a45b6",
+    "td3_default_numpy200": "the same at fa4d366",
+    "ddpg_default_torch": "`racer sweep configs/sweeps/ddpg_default.toml` at 44a45b6",
+}
+"""Rows of an earlier racer, kept to show what changed: the command and commit they ran
+(their sweeps lie in runs/sweeps/old/; ``--collect runs/sweeps/old`` copies them)."""
+
+
+def command(sweep: str) -> str:
+    return EARLIER.get(sweep, f"`racer sweep configs/sweeps/{sweep}.toml`")
 
 
 def redraw(sweep: Path) -> None:
@@ -145,7 +164,7 @@ def table() -> str:
     for sweep, params, name, paper_best, paper_wall in ROWS:
         trials = [t for t in read(sweep) if t["params"] == params]
         if not trials:
-            lines.append(f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | none finished | "
+            lines.append(f"| {name} | {command(sweep)} | none finished | "
                          f"{paper_best} | | | | | | | {paper_wall} | | |")
             continue
 
@@ -159,7 +178,7 @@ def table() -> str:
         else:  # a sweep made before validation scored the last model only
             best, ci, last = "not kept (run before validation)", "", spread(column("eval_mean"))
         lines.append(
-            f"| {name} | `racer sweep configs/sweeps/{sweep}.toml` | {len(trials)} | "
+            f"| {name} | {command(sweep)} | {len(trials)} | "
             f"{paper_best} | {spread(column('best'))}{milestones(trials)} | "
             f"{np.mean(column('final_ma10')):.1f} | "
             f"{best} | {ci} | {last} | "
@@ -183,7 +202,7 @@ def table() -> str:
     return "\n".join(lines)
 
 
-HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=200",
+HEADLINE = ("run.generations=50", "run.generations=1000", "run.episodes=300",
             "run.episodes=1000", "run.episodes=350")
 """The README's rows: the headline setting of each experiment."""
 
@@ -194,7 +213,7 @@ def readme_table(pursuit: float) -> str:
              "share of pursuit | laps | a run |", "|---|---|---|---|---|---|---|"]
     for sweep, params, name, _, _ in ROWS:
         trials = [t for t in read(sweep) if t["params"] == params]
-        if params not in HEADLINE or not trials:
+        if params not in HEADLINE or not trials or sweep in EARLIER:
             continue
         values = np.array([float(t["eval_mean"]) for t in trials])
         model = "best by validation" if kept_best(trials) else "last (run before validation)"
