@@ -1,4 +1,5 @@
-"""Tests for racer.track: grid loops, tile pieces, generated tracks, files and validation."""
+"""Tests for racer.track: grid loops, tile pieces, generated tracks, JSON files and the
+Track constructor (gate CSVs: tests/test_track_csv.py)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from racer.errors import RacerError, TrackError
-from racer.track import HALF_WIDTH, TILE, Track, all_loops, canonical_loop, generate_track
+from racer.track import TILE, Track, all_loops, canonical_loop, generate_track
 from racer.track.pieces import EDGES, SLOTS, make_piece, piece_table, port_point
 
 SEEDS = st.integers(min_value=0, max_value=2**31 - 1)
@@ -53,34 +54,6 @@ def signed_area(points: np.ndarray) -> float:
     """Shoelace area px^2 of a closed polygon (positive when counter-clockwise)."""
     x, y = points[:, 0], points[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-
-
-def rectangle_gates(width: float = 1600.0, height: float = 1000.0, step: float = 200.0):
-    """A hand-made loop: gates every `step` px round a rectangle, counter-clockwise, the left
-    wall inside; at the corners the gate lies along the bisector. Returns (K, 2, 2) px."""
-    corners = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
-    centre = []
-    for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1], strict=True):
-        n = round(math.hypot(x1 - x0, y1 - y0) / step)
-        for i in range(n):
-            centre.append((x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * i / n))
-    c = np.array(centre) + 500.0
-    prev = c - np.roll(c, 1, axis=0)
-    nxt = np.roll(c, -1, axis=0) - c
-    tangent = prev / np.linalg.norm(prev, axis=1, keepdims=True) + nxt / np.linalg.norm(
-        nxt, axis=1, keepdims=True
-    )
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
-    return np.stack([c + HALF_WIDTH * normal, c - HALF_WIDTH * normal], axis=1)
-
-
-def write_csv(path: Path, gates: np.ndarray, header: bool = True) -> Path:
-    lines = ["x_left,y_left,x_right,y_right"] if header else []
-    for (xl, yl), (xr, yr) in gates.tolist():
-        lines.append(f"{xl!r},{yl!r},{xr!r},{yr!r}")
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
 
 
 def assert_same(a: Track, b: Track) -> None:
@@ -417,125 +390,6 @@ def test_a_bad_file_names_the_file_in_constructor_errors(tmp_path):
     path = write_json(tmp_path / "nan.json", data)
     with pytest.raises(TrackError, match=r"nan\.json: spawn must be 3 finite numbers"):
         Track.load(path)
-
-
-def test_header_is_only_allowed_on_the_first_row(tmp_path):
-    path = write_csv(tmp_path / "two.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    path.write_text("\n".join([lines[0], "x,y,x,y", *lines[1:]]))
-    with pytest.raises(TrackError, match=r"two\.csv: row 2: 'x' is not a number"):
-        Track.from_gates_csv(path)
-
-
-# ----------------------------------------------------------------- CSV files
-
-
-def test_gates_csv_rectangle_loads(tmp_path):
-    gates = rectangle_gates()
-    path = tmp_path / "rect.csv"
-    lines = ["x_left,y_left,x_right,y_right"]
-    for i, ((xl, yl), (xr, yr)) in enumerate(gates.tolist()):
-        lines.append(f"{xl!r}, {yl!r}, {xr!r}, {yr!r}")
-        if i == 4:
-            lines.append("")  # blank lines are skipped
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    track = Track.from_gates_csv(path)
-    assert len(track.checkpoints) == len(gates) == 26
-    assert np.array_equal(track.gates, gates)
-    assert np.array_equal(track.left, gates[:, 0]) and np.array_equal(track.right, gates[:, 1])
-    assert np.allclose(track.checkpoints, gates.mean(axis=1))
-    x, y, angle = track.spawn
-    assert (x, y) == (500.0, 500.0) and angle == 0.0  # gate 0's midpoint, facing gate 1
-    assert track.name == "rect" and track.seed is None and track.cells == ()
-    assert track.lap_length == pytest.approx(2 * (1600 + 1000))
-    assert Track.from_file(path).gates.tobytes() == track.gates.tobytes()
-
-
-def test_gates_csv_of_a_generated_track_loads(tmp_path):
-    track = generate_track(11)
-    loaded = Track.from_gates_csv(write_csv(tmp_path / "gen.csv", track.gates, header=False))
-    assert np.array_equal(loaded.gates, track.gates)
-    assert loaded.spawn[:2] == track.spawn[:2]
-
-
-def test_gates_csv_closed_by_repeating_the_first_gate_loads(tmp_path):
-    gates = rectangle_gates()
-    path = write_csv(tmp_path / "closed.csv", np.concatenate([gates, gates[:1]]))
-    assert np.array_equal(Track.from_gates_csv(path).gates, gates)
-
-
-def test_missing_file_names_the_file(tmp_path):
-    for read in (Track.from_gates_csv, Track.load, Track.from_file):
-        with pytest.raises(TrackError, match=r"nothere\.csv: no such file"):
-            read(tmp_path / "nothere.csv")
-
-
-def test_directory_names_the_file(tmp_path):
-    folder = tmp_path / "folder.csv"
-    folder.mkdir()
-    for read in (Track.from_gates_csv, Track.load, Track.from_file):
-        with pytest.raises(TrackError, match=r"folder\.csv: is a directory"):
-            read(folder)
-
-
-def test_bad_number_names_the_file_and_the_row(tmp_path):
-    path = write_csv(tmp_path / "bad.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    lines[6] = "1.0,2.0,oops,4.0"
-    path.write_text("\n".join(lines))
-    with pytest.raises(TrackError, match=r"bad\.csv: row 7: 'oops' is not a number"):
-        Track.from_gates_csv(path)
-
-
-def test_wrong_count_names_the_file_and_the_row(tmp_path):
-    path = write_csv(tmp_path / "short.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    lines[6] = "1.0,2.0,3.0"
-    path.write_text("\n".join(lines))
-    with pytest.raises(
-        TrackError,
-        match=r"short\.csv: row 7: expected 4 numbers x_left,y_left,x_right,y_right, got 3",
-    ):
-        Track.from_gates_csv(path)
-
-
-def test_non_finite_value_names_the_row(tmp_path):
-    path = write_csv(tmp_path / "nan.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    lines[3] = "1.0,nan,3.0,4.0"
-    path.write_text("\n".join(lines))
-    with pytest.raises(TrackError, match=r"nan\.csv: row 4: values must be finite"):
-        Track.from_gates_csv(path)
-
-
-def test_open_loop_is_an_error(tmp_path):
-    gates = rectangle_gates()[:18]  # stop three quarters of the way round
-    path = write_csv(tmp_path / "open.csv", gates)
-    with pytest.raises(TrackError, match=r"open\.csv: not a closed loop: the last gate is \d+"):
-        Track.from_gates_csv(path)
-
-
-def test_crossing_walls_are_an_error(tmp_path):
-    gates = rectangle_gates()
-    gates[[3, 4]] = gates[[4, 3]]  # a bow-tie
-    path = write_csv(tmp_path / "bowtie.csv", gates)
-    with pytest.raises(TrackError, match=r"bowtie\.csv: walls cross each other near \("):
-        Track.from_gates_csv(path)
-
-
-def test_swapped_gate_sides_are_an_error(tmp_path):
-    gates = rectangle_gates()
-    gates[5] = gates[5, ::-1]  # left and right exchanged at one gate
-    path = write_csv(tmp_path / "twist.csv", gates)
-    with pytest.raises(TrackError, match=r"twist\.csv: walls cross"):
-        Track.from_gates_csv(path)
-
-
-def test_empty_csv_is_an_error(tmp_path):
-    path = tmp_path / "empty.csv"
-    path.write_text("x_left,y_left,x_right,y_right\n\n", encoding="utf-8")
-    with pytest.raises(TrackError, match=r"empty\.csv: no gate rows"):
-        Track.from_gates_csv(path)
 
 
 def test_track_error_is_a_racer_error():

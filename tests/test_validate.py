@@ -145,3 +145,28 @@ def test_generated_tracks_keep_far_inside_the_limits():
         assert len(track.left) * 40 < v.MAX_POINTS and len(track.gates) * 100 < v.MAX_GATES
         xmin, ymin, xmax, ymax = track.bounds
         assert 0 <= xmin and 0 <= ymin and xmax <= 3840 and ymax <= 2304
+
+
+def test_a_gap_of_any_length_between_gates_is_allowed():
+    """The walls join gate to gate as the original game's do: no rule on gap lengths. A
+    ring of 40 gates with 9 in a row left out (a gap of 10 usual gaps) validates, the gap
+    at the end of the list (last to first) or in the middle."""
+    g = ring(40, 1200.0)
+    for kept in (g[:31], np.concatenate([g[:10], g[19:]])):
+        Track(kept[:, 0], kept[:, 1], kept).validate()
+
+
+def test_two_consecutive_checkpoints_at_one_point_are_an_error():
+    g = ring(40, 1200.0)
+    gates = g.copy()
+    gates[4] = gates[3, ::-1]  # the same midpoint, the sides swapped
+    with pytest.raises(TrackError, match=r"^track: checkpoints 3 and 4 are both at \("):
+        Track(g[:, 0], g[:, 1], gates).validate()
+
+
+def test_a_repeated_wall_point_is_an_error():
+    g = ring(40, 1200.0)
+    left = g[:, 0].copy()
+    left[5] = left[4]
+    with pytest.raises(TrackError, match=r"^track: left wall repeats a point at index 4 \("):
+        Track(left, g[:, 1], g).validate()

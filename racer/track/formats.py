@@ -28,6 +28,8 @@ VERSION = 1
 
 _JSON_KEYS = ("format", "version", "name", "seed", "left", "right", "gates", "spawn", "cells")
 _CSV_COLUMNS = "x_left,y_left,x_right,y_right"
+MIN_CSV_GATES = 3
+"""The fewest gates a gate CSV may hold: its walls join gate to gate, so 2 fold back."""
 FILE_LIMIT = 64 * 2**20
 """The most bytes a track file may hold: a track of 10,000 points and gates takes 3 MB."""
 
@@ -181,8 +183,10 @@ def read_gates_csv(src: str) -> dict[str, Any]:
     """The Track keyword arguments (left, right, gates, name) of the gate CSV file ``src``:
     one gate a row, ``x_left,y_left,x_right,y_right`` px, in driving order. Blank lines and
     one leading non-numeric header row are skipped; a last row repeating the first one is
-    dropped. The walls are the gates' left and right points; the name is the file's stem.
-    At most MAX_GATES rows; a gate that repeats an earlier one is an error naming both rows.
+    dropped. The walls are the gates' left and right points, joined gate to gate and the
+    last back to the first, however far apart (as the original game joins them); the name
+    is the file's stem. At least MIN_CSV_GATES and at most MAX_GATES rows; a gate that
+    repeats an earlier one is an error naming both rows.
     """
     lines = [(n, line) for n, line in enumerate(_read(src).splitlines(), start=1)
              if line.strip()]
@@ -195,6 +199,11 @@ def read_gates_csv(src: str) -> dict[str, Any]:
         rows.pop()  # the loop closed by repeating the first gate
     if not rows:
         raise TrackError(f"{src}: no gate rows {_CSV_COLUMNS}")
+    if len(rows) < MIN_CSV_GATES:
+        raise TrackError(
+            f"{src}: {len(rows)} gate{'s' if len(rows) > 1 else ''}; allowed: at least "
+            f"{MIN_CSV_GATES}, the corners of the smallest loop the walls can make"
+        )
     _check_distinct(src, rows)
     g = np.asarray([row for _, row in rows], dtype=np.float64).reshape(-1, 2, 2)
     return {"left": g[:, 0], "right": g[:, 1], "gates": g, "name": Path(src).stem}

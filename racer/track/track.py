@@ -122,8 +122,10 @@ class Track:
     def validate(self, source: str = "track") -> None:
         """Check that this is a drivable closed road; raise TrackError(f"{source}: ...").
 
-        See :func:`racer.track.validate.validate_track`: a closed loop, no repeated wall
-        point, no crossing walls, checkpoints and spawn on the road, the spawn 30 px clear.
+        See :func:`racer.track.validate.validate_track`: consecutive checkpoints apart, no
+        repeated wall point, no crossing walls (the segments closing the loop included), the
+        spawn and the checkpoints on the road, the spawn 30 px clear. Gaps between gates
+        may be any length.
         """
         validate_track(self, source)
 
@@ -154,8 +156,11 @@ class Track:
         a last row repeating the first one is dropped).
 
         The strip is the gates themselves (left wall = the gates' left points, right wall =
-        their right points), one checkpoint per gate; the spawn is gate 0's midpoint facing
-        gate 1's midpoint. Validated; errors name the file and the row (line number).
+        their right points, each joined gate to gate and the last back to the first however
+        far apart, as the original game's walls are: some of its tracks have a straight tile
+        with a single gate, 768 px from the next), one checkpoint per gate; the spawn is
+        gate 0's midpoint facing gate 1's midpoint. At least 3 gates. Validated
+        (:meth:`validate`); errors name the file and the row (line number).
         """
         src = os.fspath(path)
         track = cls(**formats.read_gates_csv(src), source=src)

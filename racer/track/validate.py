@@ -32,8 +32,6 @@ from racer.errors import TrackError
 if TYPE_CHECKING:
     from racer.track.track import Track
 
-CLOSE_GAP_FACTOR = 3.0
-"""A loop is open when its closing gap exceeds this many times the median gate gap."""
 MAX_POINTS = 10_000
 """The most cross-sections (points of each wall) a track may have."""
 MAX_GATES = 10_000
@@ -60,13 +58,16 @@ def closed_lengths(points: np.ndarray) -> np.ndarray:
 def validate_track(track: Track, source: str = "track") -> None:
     """Check that ``track`` is a drivable closed road; raise TrackError(f"{source}: ...").
 
-    Faults: an open loop (the gap from the last checkpoint to the first over 3 times the
-    median gap between consecutive ones); a repeated point in a wall; two wall segments that
-    cross or touch (adjacent segments of one wall share an endpoint and are exempt); a
-    checkpoint or the spawn off the road (ray-cast parity against all walls); the spawn
-    closer than 30 px to a wall. O(M log M) in the M = 2P wall segments, vectorized.
+    The walls are closed polylines, point P-1 joined back to point 0, however far apart
+    consecutive points (or gates) lie: the original game joins its gates so, and some of its
+    tracks hold a straight tile with a single gate, 768 px from the next. What cannot be
+    raced is a fault: two consecutive checkpoints at one point; a repeated point in a wall;
+    two wall segments that cross or touch (adjacent segments of one wall share an endpoint
+    and are exempt), the closing segments included; the spawn or a checkpoint off the road
+    (ray-cast parity against all walls); the spawn closer than 30 px to a wall. O(M log M)
+    in the M = 2P wall segments, vectorized.
     """
-    _check_closed(track.checkpoints, source)
+    _check_checkpoints_apart(track.checkpoints, source)
     for label, wall in (("left", track.left), ("right", track.right)):
         _check_no_repeats(wall, label, source)
     hit = _first_wall_contact(track.walls, len(track.left))
@@ -76,21 +77,16 @@ def validate_track(track: Track, source: str = "track") -> None:
     _check_on_road(track, source)
 
 
-def _check_closed(cp: np.ndarray, source: str) -> None:
-    gaps = closed_lengths(cp)
-    same = np.flatnonzero(gaps == 0.0)
+def _check_checkpoints_apart(cp: np.ndarray, source: str) -> None:
+    """No checkpoint at the point of the next one (the last's next is the first): the two
+    would score at once, and the heading from one to the next (the spawn's) is undefined."""
+    same = np.flatnonzero(closed_lengths(cp) == 0.0)
     if same.size:
         i = int(same[0])
         x, y = cp[i]
         raise TrackError(
             f"{source}: checkpoints {i} and {(i + 1) % len(cp)} are both at ({x:.0f}, {y:.0f}); "
             "allowed: each gate apart from the next"
-        )
-    median = float(np.median(gaps[:-1]))
-    if gaps[-1] > CLOSE_GAP_FACTOR * median:
-        raise TrackError(
-            f"{source}: not a closed loop: the last gate is {gaps[-1]:.0f} px from the "
-            f"first (the median gap between gates is {median:.0f} px)"
         )
 
 
@@ -104,22 +100,24 @@ def _check_no_repeats(wall: np.ndarray, label: str, source: str) -> None:
 
 
 def _check_on_road(track: Track, source: str) -> None:
-    """Every checkpoint and the spawn between the walls, the spawn a car's radius clear."""
+    """The spawn between the walls and a car's radius clear of them; every checkpoint
+    between the walls. The spawn first: a gate CSV's spawn is checkpoint 0."""
     cp, walls = track.checkpoints, track.walls
-    on_road = _inside_parity(cp, walls)
-    if not on_road.all():
-        i = int(np.flatnonzero(~on_road)[0])
-        raise TrackError(
-            f"{source}: checkpoint {i} at ({cp[i, 0]:.0f}, {cp[i, 1]:.0f}) is not on the road"
-        )
     sp = np.array([track.spawn[:2]])
     if not _inside_parity(sp, walls)[0]:
-        raise TrackError(f"{source}: spawn ({sp[0, 0]:.0f}, {sp[0, 1]:.0f}) is not on the road")
+        raise TrackError(f"{source}: spawn ({sp[0, 0]:.0f}, {sp[0, 1]:.0f}) is not on the road "
+                         "(between the walls)")
     dist = float(point_segment_distance(sp[0, 0], sp[0, 1], walls.reshape(-1, 4)).min())
     if dist < CAR_RADIUS:
         raise TrackError(
             f"{source}: spawn ({sp[0, 0]:.0f}, {sp[0, 1]:.0f}) is {dist:.1f} px from a "
             f"wall; a car needs {CAR_RADIUS:.0f} px"
+        )
+    on_road = _inside_parity(cp, walls)
+    if not on_road.all():
+        i = int(np.flatnonzero(~on_road)[0])
+        raise TrackError(
+            f"{source}: checkpoint {i} at ({cp[i, 0]:.0f}, {cp[i, 1]:.0f}) is not on the road"
         )
 
 
