@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,3 +37,28 @@ BACKENDS = ["numpy", "numba"] if fast.AVAILABLE else ["numpy"]
 @pytest.fixture(params=BACKENDS)
 def backend(request) -> str:
     return request.param
+
+
+@pytest.fixture(scope="module")
+def headless_gl() -> None:
+    """pyglet in headless mode (EGL), or skip where there is no headless OpenGL."""
+    pyglet = pytest.importorskip("pyglet")
+    if "pyglet.window" not in sys.modules and "pyglet.gl" not in sys.modules:
+        pyglet.options["headless"] = True
+    from racer.env import RaceEnv
+
+    env = RaceEnv(render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        env.render()
+    except Exception as e:  # no EGL / GL here
+        pytest.skip(f"no headless OpenGL: {e}")
+    finally:
+        env.close()
+
+
+@pytest.fixture
+def no_warnings() -> Iterator[None]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        yield
