@@ -81,11 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "old name)")
     train.add_argument("--config", metavar="NAME|TOML",
                        help="settings: a preset's name (ea_paper; see --list-configs) or a "
-                       "TOML file (default: the ea preset's, built in)")
+                       "TOML file (default: the preset named as --brain, else ea's)")
     train.add_argument("--list-configs", action="store_true",
                        help="list the presets that --config NAME takes, and stop")
     train.add_argument("--generations", type=int, help="EA generations (default 1000)")
-    train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default 200)")
+    train.add_argument("--episodes", type=int, help="TD3 / DDPG episodes (default: the "
+                       "config's; the td3 and ddpg presets: 300)")
     train.add_argument("--cars", type=int,
                        help="cars (EA: the population, 40; TD3 / DDPG: cars sharing a memory, 1)")
     train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")
@@ -187,8 +188,12 @@ def _train(args: argparse.Namespace) -> int:
                              "--episodes sets the total)")
         run = train.resume(args.resume, args.generations, args.episodes)
     else:
-        source = args.config or "command line"
-        config = load_config(args.config).with_overrides(
+        from racer import presets
+
+        # --brain td3 without --config trains the td3 preset (configs/td3.toml), and so on
+        config_file = args.config or (args.brain if args.brain in presets.names() else None)
+        source = config_file or "command line"
+        config = load_config(config_file).with_overrides(
             "run", brain=args.brain, seed=args.seed, generations=args.generations,
             episodes=args.episodes, track=args.track)
         config = train.settled(config, source)

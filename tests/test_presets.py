@@ -93,3 +93,18 @@ SWEEPS = sorted((CHECKOUT / "configs" / "sweeps").glob("*.toml"))
 def test_every_shipped_sweep_finds_its_base_through_the_link(path):
     spec = load_spec(path)  # base = "../td3_5cars.toml" and the like
     assert spec.config(0, spec.seeds[0]).run.seed == spec.seeds[0]
+
+
+@pytest.mark.parametrize("brain", ["td3", "ddpg"])
+def test_brain_without_config_trains_that_brains_preset(tmp_path, brain):
+    """racer train --brain td3 is racer train --config td3: its run directory's config.toml
+    holds the preset's settings (300 episodes, validation on 40 tracks), not the bare
+    defaults (200 and 20)."""
+    out = tmp_path / "run"
+    assert main(["train", "--brain", brain, "--episodes", "1", "--out", str(out),
+                 "--quiet"]) == 0
+    saved = load_config(out / "config.toml")
+    preset = load_config(brain)
+    assert saved.run.brain == brain and saved.run.episodes == 1
+    assert saved.run.validation_tracks == preset.run.validation_tracks == 40
+    assert saved.td3 == (preset.td3.as_ddpg() if brain == "ddpg" else preset.td3)
