@@ -3,9 +3,9 @@ critics, and the Adam optimizer that steps them.
 
 Why not torch's autograd: at TD3's sizes (6 inputs, two hidden layers of 32, batches of
 256) each torch operation costs several times its arithmetic in dispatch, graph building
-and the backward engine; one update took 1.1 ms, the same update here about a third of
-that (``racer bench td3``; docs/RESULTS.md). torch stays the format of the saved actor
-(``racer.agents.td3``): these networks convert to and from its ``nn.Sequential``.
+and the backward engine: one update took 1.1 ms on one core, the same update here takes
+0.42 ms (docs/RESULTS.md, "A faster learner"). torch stays the format of the saved
+actor (``racer.agents.td3``): these networks convert to and from its ``nn.Sequential``.
 
 A network is dense layers with ReLU between them and a linear output. Every weight
 ``(in, out)`` and bias ``(out,)`` is a view into one flat float32 array, ``params``: an
