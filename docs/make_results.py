@@ -95,8 +95,8 @@ def collect(sweeps: Path) -> None:
     """Redraw each sweep's report, then copy its small files (not its runs) into
     docs/results/ROW/."""
     for sweep in sorted(p for p in sweeps.iterdir() if (p / "summary.csv").is_file()):
-        if any((sweep / "trials").glob("*.json")):
-            redraw(sweep)
+        if any((sweep / "trials").glob("*.json")) and sweep.name not in EARLIER:
+            redraw(sweep)  # an earlier racer's sweep keeps the report it drew
         target = RESULTS / sweep.name
         target.mkdir(parents=True, exist_ok=True)
         for name in ("summary.csv", "summary.md", "curves.png"):
