@@ -23,6 +23,8 @@ from racer.reward import REWARDS
 UPDATES_PER = ("car_step", "tick")
 MAX_NETWORKS = 10_000
 """The most networks (cars) in one population: 250 times the paper's 40."""
+MAX_CARS = 10_000
+"""The most cars one TD3 brain or one multi-car env drives."""
 MAX_VALUES = 20_000_000
 """The most parameters in one population, networks times parameters each (160 MB of
 float64; the EA holds a few copies while it breeds): the paper's 40 networks of 48 have
@@ -174,7 +176,8 @@ class TD3Config:
             whole(key, low)
         _require(source, "td3.memory", self.batch_size <= self.memory <= 10_000_000,
                  "a whole number from batch_size to 10,000,000")
-        _require(source, "td3.cars", self.cars <= 10_000, "a whole number from 1 to 10,000")
+        _require(source, "td3.cars", self.cars <= MAX_CARS,
+                 f"a whole number from 1 to {MAX_CARS:,}")
         _require(source, "td3.updates", self.updates <= 1000, "a number from 0 to 1000")
         _require(source, "td3.min_episode_updates", self.min_episode_updates <= 1_000_000,
                  "a whole number from 0 to 1,000,000")

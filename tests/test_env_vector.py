@@ -337,3 +337,9 @@ def test_stable_baselines3_td3_trains_saves_loads_and_scores_as_racer_eval(tmp_p
     theirs = evaluate(SB3Brain(), evaluation_tracks(2, 0))
     assert ours == {k: theirs[k] for k in ours}  # the env's route is racer eval's
 
+
+
+@pytest.mark.parametrize("n_cars", [0, 10_001, 2.5])
+def test_multi_car_env_refuses_a_bad_number_of_cars(n_cars):
+    with pytest.raises(EnvArgumentError, match=r"^n_cars = .*allowed: a whole number >= 1"):
+        MultiCarEnv(n_cars=n_cars)

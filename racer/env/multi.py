@@ -11,6 +11,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from racer.car.params import CarParams
+from racer.config import MAX_CARS
 from racer.env.race import (
     TRAIN_START,
     TRAIN_TRACKS,
@@ -43,7 +44,7 @@ class MultiCarEnv:
     RaceEnv on the same track), and racing together they share the track and the clock.
     Arguments are RaceEnv's (tracks, the training set, reset options and seeding alike),
     plus ``n_cars``; it is not registered with gymnasium, whose Env has one reward a step.
-    It draws nothing: ``racer race`` and the window show several cars.
+    It draws nothing (the window shows several cars racing).
     """
 
     metadata = {"render_modes": [], "render_fps": TICKS_PER_SECOND}
@@ -52,7 +53,7 @@ class MultiCarEnv:
                  track: str | Track | None = None, max_ticks: int = EPISODE_TICKS,
                  car: CarParams | None = None, *, crash_penalty: float = 0.0,
                  num_tracks: int = TRAIN_TRACKS, start_track: int = TRAIN_START) -> None:
-        self.n_cars = whole(n_cars, "n_cars", 1)
+        self.n_cars = whole(n_cars, "n_cars", 1, MAX_CARS + 1)
         self.tracks, self.fixed_track, self.car = check_arguments(
             reward, track, max_ticks, None, [], car, crash_penalty, num_tracks, start_track)
         self.single_observation_space = observation_space()
