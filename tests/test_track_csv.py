@@ -175,33 +175,17 @@ def test_directory_names_the_file(tmp_path):
             read(folder)
 
 
-def test_bad_number_names_the_file_and_the_row(tmp_path):
+@pytest.mark.parametrize("row, line, message", [
+    (6, "1.0,2.0,oops,4.0", r"row 7: 'oops' is not a number"),
+    (6, "1.0,2.0,3.0", r"row 7: expected 4 numbers x_left,y_left,x_right,y_right, got 3"),
+    (3, "1.0,nan,3.0,4.0", r"row 4: values must be finite"),
+])
+def test_a_bad_row_names_the_file_and_the_row(tmp_path, row, line, message):
     path = write_csv(tmp_path / "bad.csv", rectangle_gates())
     lines = path.read_text().splitlines()
-    lines[6] = "1.0,2.0,oops,4.0"
+    lines[row] = line
     path.write_text("\n".join(lines))
-    with pytest.raises(TrackError, match=r"bad\.csv: row 7: 'oops' is not a number"):
-        Track.from_gates_csv(path)
-
-
-def test_wrong_count_names_the_file_and_the_row(tmp_path):
-    path = write_csv(tmp_path / "short.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    lines[6] = "1.0,2.0,3.0"
-    path.write_text("\n".join(lines))
-    with pytest.raises(
-        TrackError,
-        match=r"short\.csv: row 7: expected 4 numbers x_left,y_left,x_right,y_right, got 3",
-    ):
-        Track.from_gates_csv(path)
-
-
-def test_non_finite_value_names_the_row(tmp_path):
-    path = write_csv(tmp_path / "nan.csv", rectangle_gates())
-    lines = path.read_text().splitlines()
-    lines[3] = "1.0,nan,3.0,4.0"
-    path.write_text("\n".join(lines))
-    with pytest.raises(TrackError, match=r"nan\.csv: row 4: values must be finite"):
+    with pytest.raises(TrackError, match=r"bad\.csv: " + message):
         Track.from_gates_csv(path)
 
 
