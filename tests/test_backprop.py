@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from racer.agents.backprop import Adam, Group
-from racer.agents.learner import TD3, critics_state, mlp
+from racer.agents.learner import TD3, critics_state, mlp, torch_actor
 from racer.config import TD3Config
 
 
@@ -59,18 +59,18 @@ def test_the_actors_gradient_through_q1_and_the_tanh_penalty_is_autograds():
     learner = TD3(config, seed=2)
     obs = np.random.default_rng(3).random((32, 6), dtype=np.float32)
     learner._actor_step(obs)  # one Adam step: its first step moves by lr * sign(grad)
-    actor = learner.actor_module()  # the weights after the step...
+    actor = torch_actor(learner.actor)  # the weights after the step...
     before = TD3(config, seed=2)    # ...and before it, built the same way
-    torch_actor = before.actor_module()
+    theirs = torch_actor(before.actor)
     q1 = torch_critics(before.critics)[0]
-    pre = torch_actor[:-1](torch.from_numpy(obs))
+    pre = theirs[:-1](torch.from_numpy(obs))
     loss = -q1(torch.cat([torch.from_numpy(obs), torch.tanh(pre)], dim=1)).mean()
     loss = loss + 0.05 * (pre**2).mean()
-    optimizer = torch.optim.Adam(torch_actor.parameters(), lr=config.actor_lr)
+    optimizer = torch.optim.Adam(theirs.parameters(), lr=config.actor_lr)
     loss.backward()
     optimizer.step()
-    for ours, theirs in zip(actor.parameters(), torch_actor.parameters(), strict=True):
-        torch.testing.assert_close(ours, theirs, rtol=1e-5, atol=1e-6)
+    for ours, expected in zip(actor.parameters(), theirs.parameters(), strict=True):
+        torch.testing.assert_close(ours, expected, rtol=1e-5, atol=1e-6)
 
 
 def test_adam_steps_as_torchs_adam():

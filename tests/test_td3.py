@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from racer.agents.learner import numpy_actor
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.agents.td3 import TD3, ActorBrain, TD3Brain, load_actor, to_car_actions
 from racer.config import TD3Config
@@ -136,7 +137,7 @@ def test_save_load_drives_with_the_same_actions(tmp_path):
     obs = np.random.default_rng(0).random((5, 6), dtype=np.float32)
     brain.save(tmp_path / "model.pt")
     actor, params = load_actor(tmp_path / "model.pt")
-    np.testing.assert_allclose(ActorBrain(actor, params, 5).act(obs),
+    np.testing.assert_allclose(ActorBrain(numpy_actor(actor), params, 5).act(obs),
                                to_car_actions(brain.learner.act(obs)), atol=1e-7)
     other = TD3Brain(SMALL, seed=4)
     other.restore(tmp_path / "model.pt")

@@ -66,11 +66,11 @@ class TD3:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The actor's tanh-space actions (N, 2) for obs (N, 6), without noise."""
-        return np.tanh(self.actor.nets[0].forward(np.asarray(obs, dtype=np.float32)))
+        return drive(self.actor, obs)
 
     def act_target(self, obs: np.ndarray) -> np.ndarray:
         """The target actor's actions (N, 2), without noise."""
-        return np.tanh(self.actor_target.nets[0].forward(obs))
+        return drive(self.actor_target, obs)
 
     def smoothing_noise(self, shape: tuple[int, ...]) -> np.ndarray:
         """Target policy smoothing: N(0, target_noise^2) clipped to +-target_noise_clip."""
@@ -142,12 +142,6 @@ class TD3:
             else:
                 target.params += np.float32(tau) * (online.params - target.params)
 
-    def actor_module(self) -> nn.Sequential:
-        """A torch copy of the actor, tanh included: what eval and the window drive."""
-        actor = mlp(list(self.actor.sizes), nn.Tanh)
-        actor.load_state_dict(actor_state(self.actor))
-        return actor.eval()
-
     def state_dict(self) -> dict:
         return {
             "actor": actor_state(self.actor), "critics": critics_state(self.critics),
@@ -177,6 +171,18 @@ class TD3:
 
     def load_random_state(self, state: str) -> None:
         self.rng.bit_generator.state = json.loads(state)
+
+
+def drive(actor: Group, obs: np.ndarray) -> np.ndarray:
+    """An actor's tanh-space actions (N, 2) for obs (N, 6)."""
+    return np.tanh(actor.nets[0].forward(np.asarray(obs, dtype=np.float32)))
+
+
+def torch_actor(actor: Group) -> nn.Sequential:
+    """The torch copy of an actor, tanh included (what model.pt's "actor" loads into)."""
+    module = mlp(list(actor.sizes), nn.Tanh)
+    module.load_state_dict(actor_state(actor))
+    return module.eval()
 
 
 def numpy_actor(actor: nn.Sequential) -> Group:

@@ -126,10 +126,11 @@ def _network_driver(path: Path, n_cars: int) -> Brain:
 
 
 def _actor_driver(path: Path, n_cars: int) -> Brain:
+    from racer.agents.learner import numpy_actor
     from racer.agents.td3 import ActorBrain, load_actor
 
     actor, params = load_actor(path)
-    return ActorBrain(actor, params, n_cars)
+    return ActorBrain(numpy_actor(actor), params, n_cars)
 
 
 BRAINS: list[BrainKind] = [

@@ -29,7 +29,7 @@ import torch
 from torch import nn
 
 from racer.agents.base import Brain
-from racer.agents.learner import TD3, mlp, numpy_actor
+from racer.agents.learner import TD3, Group, drive, mlp
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.car.params import OBS_SIZE, CarParams, car_table
@@ -146,7 +146,7 @@ class TD3Brain(Brain):
 
     def driver(self) -> Brain:
         """A frozen copy of the actor, without noise."""
-        return ActorBrain(self.learner.actor_module(), self.params)
+        return ActorBrain(self.learner.actor.copy(), self.params)
 
     def status(self) -> list[str]:
         return [f"replay {len(self.learner.memory):,} transitions, "
@@ -227,16 +227,15 @@ class TD3Brain(Brain):
 
 
 class ActorBrain(Brain):
-    """A trained TD3 / DDPG actor (mlp's nn.Sequential, as load_actor gives) driving,
-    without noise: for eval, validation and the window. It drives a numpy copy: a torch
-    call per tick cost more than the tick itself."""
+    """A trained TD3 / DDPG actor driving, without noise: for eval, validation and the
+    window. The actor is numpy (learner.numpy_actor of a loaded torch one): a torch call
+    per tick cost more than the tick itself."""
 
-    def __init__(self, actor: nn.Sequential, params: CarParams, n_cars: int = 1) -> None:
+    def __init__(self, actor: Group, params: CarParams, n_cars: int = 1) -> None:
         self.actor, self.params, self.n_cars = actor, params, n_cars
-        self._net = numpy_actor(actor).nets[0]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return to_car_actions(np.tanh(self._net.forward(np.asarray(obs, dtype=np.float32))))
+        return to_car_actions(drive(self.actor, obs))
 
 
 def _to_bytes(payload: dict) -> np.ndarray:
