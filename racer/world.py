@@ -4,14 +4,17 @@ Units and frames: positions in px, x right and y up; angles in degrees counter-c
 from +x; speed in px per tick; 1 tick = 1/40 s; an episode lasts at most 1200 ticks (30 s).
 
 State, arrays over cars (N,): ``x``, ``y``, ``angle``, ``speed`` float64, ``alive`` bool,
-``score`` int64 (checkpoints reached, in order, counted round lap after lap); ints
+``score`` int64 (checkpoints reached, in order, counted round lap after lap, as the
+original game counts them: the spawn's own checkpoint first, on the first tick); ints
 ``tick`` and ``n_alive``.
 Actions (N, 2): steer in [-1, 1] (positive turns left), throttle in [0, 1]; finite values
 outside are clipped, NaN or infinity raises ActionError. Observation (N, 6) float32: the 5
 ray readings, left to right, and speed / max_speed.
 
 Each car starts at the track's spawn (checkpoint 0) facing checkpoint 1; its next
-checkpoint is ``(score + 1) % K``. A car closer than 30 px to a wall has crashed: it stops
+checkpoint is ``score % K`` (``next_checkpoint``): checkpoint 0 at the start, reached on the
+first tick, so a car scores 1 before it has driven anywhere and a lap closes at K + 1,
+2K + 1, ... (``laps``). A car closer than 30 px to a wall has crashed: it stops
 and stays out until ``reset``. Same track, same actions: same rollout, bit for bit.
 """
 
@@ -100,9 +103,14 @@ class World:
         return self._obs.copy()
 
     @property
+    def next_checkpoint(self) -> np.ndarray:
+        """(N,) int: the index of the checkpoint each car must reach next, ``score % K``."""
+        return self.score % len(self.checkpoints)
+
+    @property
     def next_checkpoint_distance(self) -> np.ndarray:
         """(N,) px from each car to the checkpoint it must reach next: the score's tie-break."""
-        nxt = self.checkpoints[(self.score + 1) % len(self.checkpoints)]
+        nxt = self.checkpoints[self.next_checkpoint]
         return np.hypot(nxt[:, 0] - self.x, nxt[:, 1] - self.y)
 
     @property
@@ -156,6 +164,12 @@ class World:
         obs[live, :5] = read_sensors(self.grid, x, y, self.angle[live])
         obs[live, 5] = self.speed[live] / self.params[MAX_SPEED, live]
         return int(self.alive.sum())
+
+
+def laps(score, k: int):
+    """Laps completed at a score (an int or an array) on a track of k checkpoints: the first
+    checkpoint counted is the spawn's own, so the first lap closes at k + 1."""
+    return np.maximum(np.asarray(score) - 1, 0) // k
 
 
 def rank(score: np.ndarray, distance: np.ndarray) -> np.ndarray:

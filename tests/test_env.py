@@ -333,14 +333,15 @@ def test_info_tells_where_the_car_is_on_a_known_drive():
     k = len(world.track.checkpoints)
     assert set(first) == INFO_KEYS
     assert first == {"score": 0, "gained": 0, "tick": 0, "lap": 0, "lap_finished": False,
-                     "checkpoint": 1, "checkpoints_per_lap": k, "progress": 0.0,
+                     "checkpoint": 0, "checkpoints_per_lap": k, "progress": 0.0,
                      "crashed": False, "x": world.track.spawn[0], "y": world.track.spawn[1],
                      "angle": world.track.spawn[2] % 360, "speed": 0.0, "track_seed": 4}
     _, infos, _, truncated = pursue(env, 300)
     assert truncated and infos[-1]["score"] >= 20
     for tick, info in enumerate(infos, start=1):
         assert set(info) == INFO_KEYS and info["tick"] == tick
-        assert info["progress"] == (info["score"] % k) / k and info["checkpoints_per_lap"] == k
+        assert info["progress"] == ((info["score"] - 1) % k) / k
+        assert info["checkpoints_per_lap"] == k
         assert not info["crashed"] and info["track_seed"] == 4
     last = infos[-1]
     assert (last["x"], last["y"], last["angle"], last["speed"]) == (
@@ -357,9 +358,10 @@ def test_lap_finished_is_raised_on_the_tick_a_lap_completes():
     env.reset(options=on(4))
     k = len(env.track.checkpoints)
     _, infos, _, truncated = pursue(env, 1200)
-    assert truncated and infos[-1]["lap"] == infos[-1]["score"] // k >= 2
+    assert truncated and infos[-1]["lap"] == (infos[-1]["score"] - 1) // k >= 2
+    assert infos[0]["score"] == 1 and infos[0]["gained"] == 1  # the spawn's, on tick 1
     finished = [i for i, info in enumerate(infos) if info["lap_finished"]]
-    crossed = [i for i, info in enumerate(infos) if info["score"] in (k, 2 * k, 3 * k)
+    crossed = [i for i, info in enumerate(infos) if info["score"] in (k + 1, 2 * k + 1, 3 * k + 1)
                and info["gained"]]
     assert finished == crossed and len(finished) == infos[-1]["lap"]
     first = finished[0]
@@ -382,7 +384,7 @@ def test_the_time_limit_truncates_the_episode():
     env.reset(options=on(2))
     steps, terminated, truncated, info = drive_until_done(env, STRAIGHT)
     assert steps == 50 and truncated and not terminated
-    assert (info["score"], info["gained"], info["tick"], info["crashed"]) == (0, 0, 50, False)
+    assert (info["score"], info["gained"], info["tick"], info["crashed"]) == (1, 0, 50, False)
 
 
 # ------------------------------------------------------------------------------- rewards

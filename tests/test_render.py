@@ -296,8 +296,8 @@ def test_debug_view_leaves_out_the_rays_of_other_cars(window, track):
 def test_debug_view_marks_the_next_checkpoint(window, track):
     world = spread_world(track, 10)
     car = 2
-    nxt = track.checkpoints[(world.score[car] + 1) % len(track.checkpoints)]
-    other = track.checkpoints[(world.score[car] + 5) % len(track.checkpoints)]
+    nxt = track.checkpoints[world.next_checkpoint[car]]
+    other = track.checkpoints[(world.next_checkpoint[car] + 4) % len(track.checkpoints)]
     to_pixel = fit_view(window, track)
     debug = render.DebugView(track)
     debug.update(world, car)

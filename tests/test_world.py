@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from racer.agents.mlp import MLPPopulation
 from racer.track import generate_track
-from racer.world import EPISODE_TICKS, World
+from racer.world import EPISODE_TICKS, World, laps
 
 
 def test_crash_when_closer_than_30_px_to_a_wall(backend):
@@ -59,10 +59,11 @@ def test_checkpoints_count_in_order_once_each(backend):
         result = world.step(np.array([[0.0, 1.0]]))
         if result.gained[0]:
             gained_at.append(tick)
-            k = int(world.score[0])
-            assert world.x[0] > 200 * k - 120 >= x_before  # counted on first coming within 120
-    assert len(gained_at) == world.score[0] >= 10
-    assert world.score[0] == int((world.x[0] + 120) // 200)  # never skipped, never twice
+            k = int(world.score[0]) - 1  # the checkpoint just reached: the spawn's is 0
+            assert world.x[0] > 200 * k - 120 >= x_before or k == 0  # on first coming within
+    assert gained_at[0] == 0  # the spawn's own checkpoint, on the first tick (the original's)
+    assert len(gained_at) == world.score[0] >= 11
+    assert world.score[0] == 1 + int((world.x[0] + 120) // 200)  # never skipped, never twice
 
 
 def test_a_checkpoint_out_of_order_is_not_counted(backend):
@@ -75,18 +76,20 @@ def test_a_checkpoint_out_of_order_is_not_counted(backend):
     for _ in range(100):
         world.step(np.array([[0.0, 1.0]]))
         if world.x[0] < 480:
-            assert world.score[0] == 0
-    assert world.x[0] > 1200 and world.score[0] == 1
+            assert world.score[0] == 1  # the spawn's own checkpoint only
+    assert world.x[0] > 1200 and world.score[0] == 2
 
 
 def test_score_goes_round_lap_after_lap(backend):
     checkpoints = np.array([[0.0, 0.0], [250.0, 0.0], [500.0, 0.0]])
     world = World(corridor(checkpoints=checkpoints, half_width=5000), 1, backend=backend)
-    # Out and back along the line: 1, 2 going out; then 0, 1, 2 ... as the car returns.
+    # Out along the line: 0 (the spawn's, on the first tick), 1, 2; next is 0 again, whose
+    # reaching would close the lap at 4 = K + 1.
     for _ in range(40):
         world.step(np.array([[0.0, 1.0]]))
-    assert world.score[0] == 2
-    assert world.next_checkpoint_distance[0] == pytest.approx(world.x[0])  # next is 0
+    assert world.score[0] == 3 and world.next_checkpoint[0] == 0
+    assert world.next_checkpoint_distance[0] == pytest.approx(world.x[0])
+    assert laps(np.array([0, 1, 3, 4, 6, 7]), 3).tolist() == [0, 0, 0, 1, 1, 2]
 
 
 def test_episode_ends_at_1200_ticks(backend):

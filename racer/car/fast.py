@@ -137,7 +137,7 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
             speed = 0.0
         else:
             n_alive += 1
-            nxt = (score[i] + 1) % k_count
+            nxt = score[i] % k_count  # the spawn's checkpoint first, as World has it
             qx, qy = checkpoints[nxt, 0] - x, checkpoints[nxt, 1] - y
             if math.sqrt(qx * qx + qy * qy) < CHECKPOINT_RADIUS:
                 score[i] += 1

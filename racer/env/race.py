@@ -23,7 +23,7 @@ from racer.errors import ConfigError, RacerError
 from racer.reward import REWARDS, Reward
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
-from racer.world import World, as_actions
+from racer.world import World, as_actions, laps
 
 TRAIN_START = TRAIN_SEED_BASE
 """The first seed of the default training set: 2**30, as racer's own training tracks."""
@@ -128,14 +128,17 @@ def check_arguments(reward: str, track: Any, max_ticks: int, render_mode: str | 
 
 
 def lap_info(score: Any, gained: Any, k: int) -> dict[str, Any]:
-    """Where the car is in the lap, from its score (checkpoints reached) and this tick's
-    gain: ints, or (N,) int arrays for N cars. The car's next checkpoint is
-    ``(score + 1) % k``, as :attr:`racer.world.World.next_checkpoint_distance` has it (a
-    test holds the two together), so its K-th checkpoint, the spawn's, closes the lap."""
-    lap = score // k
-    return {"lap": lap, "lap_finished": (gained > 0) & (lap > (score - gained) // k),
-            "checkpoint": (score + 1) % k, "checkpoints_per_lap": k,
-            "progress": (score % k) / k}
+    """Where the car is in the lap, from its score (checkpoints reached, the spawn's first,
+    as the original game counts) and this tick's gain: ints, or (N,) int arrays for N cars.
+    The next checkpoint is ``score % k`` (:attr:`racer.world.World.next_checkpoint`), and
+    a lap closes when the car is back at the spawn's: at k + 1, 2k + 1, ... (``laps``)."""
+    lap = laps(score, k)
+    done_in_lap = np.maximum(np.asarray(score) - 1, 0) % k
+    if np.ndim(score) == 0:
+        lap, done_in_lap = int(lap), int(done_in_lap)
+    return {"lap": lap, "lap_finished": (gained > 0) & (lap > laps(score - gained, k)),
+            "checkpoint": score % k, "checkpoints_per_lap": k,
+            "progress": done_in_lap / k}
 
 
 def car_info(world: World, gained: int, tick: int, track_seed: int | None) -> dict[str, Any]:

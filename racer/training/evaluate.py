@@ -11,6 +11,7 @@ from racer.agents.base import Brain
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
 from racer.world import EPISODE_TICKS, World
+from racer.world import laps as world_laps
 
 VALIDATION_SEED_BASE = 2**29
 """Validation tracks have seeds 2**29, 2**29 + 1, ...: above racer eval's 0..29 (and any
@@ -39,7 +40,7 @@ def evaluate(brain: Brain, tracks: Iterable[Track], max_ticks: int = EPISODE_TIC
             obs, _, _, done = world.step(brain.act(obs))
         score = int(world.score[0])
         scores.append(score)
-        laps.append(score >= len(track.checkpoints))
+        laps.append(world_laps(score, len(track.checkpoints)) >= 1)
         crashes.append(not world.alive[0])
     values = np.array(scores, dtype=float)
     return {

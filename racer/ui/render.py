@@ -334,7 +334,7 @@ class DebugView:
 
     def update(self, world: World, car: int) -> None:
         """Follow car ``car`` of ``world``: its rays (``world.observe()[car, :5]``) and its
-        next checkpoint (``(world.score[car] + 1) % K``)."""
+        next checkpoint (``world.next_checkpoint[car]``)."""
         x, y = float(world.x[car]), float(world.y[car])
         a = math.radians(float(world.angle[car]))
         readings = np.asarray(world.observe()[car, : len(RAY_ENDS)], dtype=float)
@@ -342,8 +342,7 @@ class DebugView:
         left = np.array([-math.sin(a), math.cos(a)])
         centre = np.array([x, y])
         hits = centre + (RAY_ENDS[:, :1] * forward + RAY_ENDS[:, 1:] * left) * readings[:, None]
-        k = len(self.checkpoints)
-        target = self.checkpoints[(int(world.score[car]) + 1) % k]
+        target = self.checkpoints[int(world.next_checkpoint[car])]
 
         p, frame, shapes = self._pieces, self._frame, self._shapes
         frame[p["reach"]] = shapes[p["reach"]] + target
