@@ -8,8 +8,8 @@ training set (``reset(seed=i)``, i < N).
     .venv/bin/python docs/env_thresholds.py --train 200
 
 Prints one JSON object: per set, ``tracks``, ``checkpoints`` and ``progress`` (mean
-returns), ``laps`` (mean laps: checkpoints / K) and ``crash_share``. Measured: eval 116.6 /
-1145.2 (2.58 laps, no crash), train (200) 118.9 / 1155.7 (2.68 laps, no crash).
+returns), ``laps`` (mean laps: (checkpoints - 1) / K) and ``crash_share``. Measured: eval 117.6 /
+1145.2 (2.58 laps, no crash), train (200) 119.9 / 1155.7 (2.68 laps, no crash).
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ from racer.agents.pursuit import PursuitController
 
 
 def drive(env: gymnasium.Env, reset: dict) -> tuple[int, float, float, bool]:
-    """One pursuit episode: its checkpoints, progress return, laps (checkpoints / K) and
+    """One pursuit episode: its checkpoints, progress return, laps ((checkpoints - 1) / K:
+    the spawn's checkpoint counts first) and
     whether it crashed."""
     _, info = env.reset(**reset)
     world = env.unwrapped.world
@@ -36,7 +37,7 @@ def drive(env: gymnasium.Env, reset: dict) -> tuple[int, float, float, bool]:
         _, reward, terminated, truncated, info = env.step(action)
         total += reward
         done = terminated or truncated
-    return info["score"], total, info["score"] / info["checkpoints_per_lap"], info["crashed"]
+    return info["score"], total, (info["score"] - 1) / info["checkpoints_per_lap"], info["crashed"]
 
 
 def summary(rows: list[tuple[int, float, float, bool]]) -> dict:

@@ -78,8 +78,8 @@ def test_registered_ids_carry_the_time_limit_and_the_reference_threshold(env_id,
 
 
 def test_the_thresholds_are_the_pursuit_drivers_eval_means():
-    # docs/env_thresholds.py measures them: the README's 116.6 for the pursuit driver
-    assert REWARD_THRESHOLDS == {ENV_ID: 116.6, PROGRESS_ENV_ID: 1145.2}
+    # docs/env_thresholds.py measures them: the README's 117.6 for the pursuit driver
+    assert REWARD_THRESHOLDS == {ENV_ID: 117.6, PROGRESS_ENV_ID: 1145.2}
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -115,9 +115,9 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
       passes 0.01, 0.1, 0.2 and 0.4.
 
     ``spec.reward_threshold`` means laps like the reference driver: the pursuit driver's
-    mean return on the eval tracks 0..29, 116.6 checkpoints (2.6 laps in 30 s, no crash)
+    mean return on the eval tracks 0..29, 117.6 checkpoints (2.6 laps in 30 s, no crash)
     for ``racer/Race-v0`` and 1145.2 for ``racer/RaceProgress-v0``; on the training set it
-    averages 118.9 and 1155.7 (``racer.REWARD_THRESHOLDS``; docs/env_thresholds.py).
+    averages 119.9 and 1155.7 (``racer.REWARD_THRESHOLDS``; docs/env_thresholds.py).
 
     ## Starting State
 
@@ -178,7 +178,8 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     | Key                   | Meaning                                                    |
     |-----------------------|------------------------------------------------------------|
-    | `score`               | checkpoints reached so far, in order (the paper's measure) |
+    | `score`               | checkpoints reached so far, in order (the paper's measure; |
+    |                       | the spawn's own counts first, on tick 1, as the original)  |
     | `gained`              | checkpoints reached this tick (0 on reset)                 |
     | `tick`                | ticks since the reset                                      |
     | `lap`                 | laps completed                                             |
@@ -196,7 +197,8 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     - v0: first version. Since then, in v0: ``import racer`` registers it; the training
       set (``reset(seed=0)`` no longer races eval track 0); the track options; the info
-      keys; ``max_episode_steps=1200`` and ``reward_threshold`` in the spec.
+      keys; ``max_episode_steps=1200`` and ``reward_threshold`` in the spec; the spawn's
+      checkpoint counts (a return one higher than before, as the original game scores).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": TICKS_PER_SECOND}
