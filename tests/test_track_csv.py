@@ -263,7 +263,7 @@ def test_pursuit_laps_a_track_with_a_long_gap_and_its_checkpoint_counts(where):
     assert world.alive[0] and world.score[0] == len(near) >= 2 * k
     # every point scored is the next checkpoint in order, the one after the gap included
     firsts = [j for j in range(k) if all((j + e) % k in n for e, n in enumerate(near))]
-    assert len(firsts) == 1, near[:3]
+    assert firsts == [0], near[:3]  # the spawn's own checkpoint first, as the original counts
     reached = [(firsts[0] + e) % k for e in range(len(near))]
     assert reached.count(after_gap) >= 2  # once a lap, like any other
 
@@ -275,6 +275,16 @@ def test_racer_eval_races_a_track_whose_last_gate_is_768_px_from_the_first(tmp_p
                  "--json"])
     result = json.loads(capsys.readouterr().out)
     assert code == 0 and result["lap_share"] == 1.0 and result["crash_share"] == 0.0
+
+
+def test_the_spawn_checkpoint_of_an_original_csv_counts_on_the_first_tick(tmp_path):
+    """The original game's car targets the checkpoint at its spawn first and reaches it at
+    once: the same drive scores one more than a count that starts at the next gate."""
+    track = Track.from_gates_csv(write_csv(tmp_path / "rect.csv", rectangle_gates()))
+    world = World(track, 2)
+    assert world.score.tolist() == [0, 0] and world.next_checkpoint.tolist() == [0, 0]
+    result = world.step(np.array([[0.0, 0.0], [0.0, 1.0]]))  # one stands still
+    assert result.gained.tolist() == [1, 1] and world.next_checkpoint.tolist() == [1, 1]
 
 
 # ------------------------------------------------------ what cannot be raced
