@@ -1,5 +1,8 @@
-"""The README's pictures of the window, made in pyglet's headless mode:
-`.venv/bin/python docs/make_screenshots.py` writes docs/window.png and docs/picker.png."""
+"""The README's pictures of the window at 1280 x 720, made in pyglet's headless mode:
+`.venv/bin/python docs/make_screenshots.py` writes docs/picker.png (the picker, the
+Evolution card's settings), docs/race.png (a race of generation 13 with the leaderboard,
+rank labels and the live chart) and docs/window.png (the same race in the debug view: the
+selected car's rays with their readings, its inputs and outputs)."""
 
 from pathlib import Path
 
@@ -29,13 +32,15 @@ def main() -> None:
     while len(window.session.history) < 12:  # some learning first, fast
         window.run_frames(frames=10)
     window.training_view = False
-    window.speed_index = 1  # 1x
-    window.run_frames(frames=400)
+    window.speed_index = SPEEDS.index(1)
+    press(window, key.L)  # rank labels
+    window.run_frames(frames=700)
+    window.screenshot(DOCS / "race.png")
     press(window, key.D)
     window.run_frames(frames=2)
     window.screenshot(DOCS / "window.png")
     window.close()
-    print(f"wrote {DOCS / 'picker.png'} and {DOCS / 'window.png'}")
+    print(f"wrote {DOCS / 'picker.png'}, {DOCS / 'race.png'} and {DOCS / 'window.png'}")
 
 
 if __name__ == "__main__":

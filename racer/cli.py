@@ -429,6 +429,9 @@ def _report(result: dict, as_json: bool) -> None:
     width = max(map(len, result))
     for key, value in result.items():
         shown = f"{value:,}" if isinstance(value, int) else value
+        if isinstance(value, list):  # the races: one line each would flood; --json has them
+            shown = f"{len(value)}" + (f" (maxima {', '.join(str(r['max']) for r in value)})"
+                                       if value and isinstance(value[0], dict) else "")
         print(f"{key:<{width}}  {shown}")
 
 

@@ -103,9 +103,10 @@ def test_the_picker_starts_a_mode_by_number_and_esc_comes_back(tmp_path):
     assert window.page == "race" and window.kind.name == registry.BRAINS[2].name
     press(window, key.ESCAPE)
     assert window.page == "menu"
+    assert window.menu.selected == 2  # the card picked stays highlighted
     press(window, key.DOWN)
     press(window, key.ENTER)
-    assert window.kind.name == registry.BRAINS[1].name
+    assert window.kind.name == registry.BRAINS[3].name
     window.close()
 
 

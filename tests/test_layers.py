@@ -20,6 +20,7 @@ LAYERS = {
     "racer.car": 2,
     "racer.track": 3,
     "racer.world": 4, "racer.reward": 4,
+    "racer.laps": 5,
     "racer.config": 5,
     "racer.agents": 6,
     "racer.training": 7,
@@ -109,7 +110,8 @@ def test_no_file_is_over_450_lines():
 
 
 ALSO_MEANT = {("racer.env", "human"): "gymnasium's render mode",
-              ("racer.cli", "td3"): "the name of a benchmark (racer bench td3)"}
+              ("racer.cli", "td3"): "the name of a benchmark (racer bench td3)",
+              ("racer.ui.settings", "td3"): "the config table [td3] of a setting"}
 """Where a brain's name is spelled for something else, and what."""
 
 

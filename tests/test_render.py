@@ -243,6 +243,63 @@ def test_labels_appear_only_when_given(window, track):
     assert np.array_equal(hidden, plain)
 
 
+def test_declutter_shows_greedily_in_priority_order():
+    # Boxes 2 wide, 1 tall: 1 overlaps 0; 2 overlaps only 1 (hidden); 3 sits on 0, touching.
+    shown = render.declutter([0.0, 1.5, 3.0, 0.0, 9.0], [0, 0, 0, 1.0, 0], [2] * 5, [1] * 5)
+    assert shown.tolist() == [True, False, True, True, True]
+    assert render.declutter([1.5, 0.0], [0, 0], [2, 2], [1, 1]).tolist() == [True, False]
+    assert render.declutter([], [], [], []).tolist() == []
+
+
+def test_labels_of_40_cars_near_the_spawn_never_overlap_and_the_first_always_shows(window,
+                                                                                    track):
+    world, rng, zoom = World(track, 40), np.random.default_rng(0), 0.6
+    world.x[:] += rng.uniform(-300, 300, 40)
+    world.y[:] += rng.uniform(-150, 150, 40)
+    set_view(window, zoom, *track.spawn[:2])
+    cars = render.CarsView(40)
+    order = rng.permutation(40).tolist()  # priority: the caller's order
+    update_cars(cars, world, labels={i: str(k + 1) for k, i in enumerate(order)}, zoom=zoom)
+    frame(window, cars)
+    shown = [i for i in order if cars.labels[i].label.visible]
+    assert shown[0] == order[0] and 3 < len(shown) < 40
+    # Real widths in world px, by the digits' height (0.75 em) above the baseline.
+    w = {i: cars.labels[i].label.content_width / zoom for i in shown}
+    h = 0.75 * render.CarsView.LABEL_FONT * render.PT / zoom
+    xy = {i: np.array([world.x[i], world.y[i] + render.CarsView.LABEL_OFFSET]) for i in order}
+    assert all(np.allclose(cars.labels[i].label.position[:2], xy[i]) for i in shown)
+    for k, a in enumerate(shown):
+        for b in shown[k + 1:]:
+            dx, dy = np.abs(xy[a] - xy[b])
+            assert dx >= (w[a] + w[b]) / 2 or dy >= h
+    widest = max(w.values())
+    for k, i in enumerate(order):  # a label is hidden only beside one shown before it
+        if i not in shown:
+            near = [np.abs(xy[i] - xy[j]) for j in shown if order.index(j) < k]
+            assert any(dx < widest + 12 / zoom and dy < h + 6 / zoom for dx, dy in near)
+    update_cars(cars, world, labels={order[5]: "A"}, zoom=zoom)  # alone: shown
+    assert [i for i in order if cars.labels[i].label.visible] == [order[5]]
+    cars.delete()
+
+
+@pytest.mark.parametrize("zoom", [0.25, 2.5])
+def test_labels_keep_their_size_on_screen_at_any_zoom(window, track, zoom):
+    world = spread_world(track, 1)
+    to_pixel = set_view(window, zoom, world.x[0], world.y[0])
+    cars = render.CarsView(1)
+    update_cars(cars, world, zoom=zoom)
+    plain = frame(window, cars)
+    update_cars(cars, world, labels={0: "88"}, zoom=zoom)
+    ink = np.abs(frame(window, cars).astype(int) - plain).max(axis=-1) > 60
+    cars.delete()
+    rows, cols = np.nonzero(ink)
+    font_px = render.CarsView.LABEL_FONT * render.PT
+    assert 0.65 * font_px < rows.max() - rows.min() + 1 < 0.95 * font_px  # digits + shadow
+    assert 1.0 * font_px < cols.max() - cols.min() + 1 < 1.5 * font_px
+    col, row = to_pixel(world.x[0], world.y[0] + render.CarsView.LABEL_OFFSET)
+    assert abs(rows.min() - row) <= 3 and abs((cols.max() + cols.min()) / 2 - col) <= 3
+
+
 # ------------------------------------------------------------------------ the debug view
 
 
@@ -308,6 +365,33 @@ def test_debug_view_marks_the_next_checkpoint(window, track):
         col, row = to_pixel(*point)
         found = share_near(img[row - 1:row + 2, col - 1:col + 2], [colour], 25) > 0.5
         assert found is present
+
+
+@pytest.mark.parametrize("zoom", [0.5, 1.0])
+def test_debug_view_writes_each_reading_beyond_its_rays_tip(window, track, zoom):
+    world = spread_world(track, 10)
+    car, obs = 4, world.observe()[4]
+    debug = render.DebugView(track)
+    debug.update(world, car, zoom=zoom)
+    assert [t.label.text for t in debug.tip_labels] == [f"{r:.2f}" for r in obs[:5]]
+    assert debug.speed_label.label.text == f"speed {obs[5]:.2f}"
+    centre, hits = _ray_hits(world, car)
+    for text, hit in zip(debug.tip_labels, hits, strict=True):
+        at, ray = np.array(text.label.position[:2]) - centre, hit - centre
+        assert abs(ray[0] * at[1] - ray[1] * at[0]) < 1e-6 * np.hypot(*ray) * np.hypot(*at)
+        reach = max(np.hypot(*ray) + render.DebugView.HIT_RADIUS + 3 / zoom, 56 / zoom)
+        assert np.hypot(*at) == pytest.approx(reach) and at @ ray > 0  # on, beyond the tip
+    to_pixel = set_view(window, 0.5, *centre)  # the whole fan in sight
+    img = frame(window, debug)
+    for text in debug.tip_labels:  # white text on the clear colour
+        col, row = to_pixel(*text.label.position[:2])
+        assert (img[row - 14:row + 15, col - 30:col + 31].min(axis=-1) > 200).sum() > 10
+    first = [id(t.label) for t in debug.tip_labels]
+    debug.update(world, 7, zoom=zoom)
+    assert [id(t.label) for t in debug.tip_labels] == first  # reused, not made anew
+    assert [t.label.text for t in debug.tip_labels] == [
+        f"{r:.2f}" for r in world.observe()[7, :5]]
+    debug.delete()
 
 
 def test_full_frame_snapshot(window, track, tmp_path):

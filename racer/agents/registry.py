@@ -146,8 +146,9 @@ BRAINS: list[BrainKind] = [
     BrainKind("ddpg", "DDPG", "TD3's simpler parent: one critic, no smoothing, no delay",
               _td3(ddpg=True), trains=True, unit="episode", cars=("td3", "cars"),
               model_file=TORCH_FILE, load_model=_actor_driver),
-    BrainKind("watch", "Watch a saved model", "the newest model in runs/, or play --load PATH",
-              _saved, watches=True),
+    BrainKind("watch", "Watch a saved model",
+              "a run from runs/ (pick it in the list), or play --load PATH", _saved,
+              watches=True),
 ]
 """Every brain, in the picker's order; the first that trains is the default of racer train."""
 

@@ -93,6 +93,10 @@ class History:
         """A copy of the rows, oldest first."""
         return [dict(r) for r in self._rows]
 
+    def tail(self, n: int) -> list[dict[str, int | float]]:
+        """Copies of the newest ``n`` rows, oldest first (cheap on a long history)."""
+        return [dict(r) for r in self._rows[-n:]] if n > 0 else []
+
     @property
     def last(self) -> dict[str, int | float] | None:
         """A copy of the newest row, or None when there is none."""
@@ -253,7 +257,7 @@ def plot_history(
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
 
-    x = history.column("index")
+    x = history.column("index") + 1  # generation 1 is row 0, as the window counts
     wall = "wall_s" in history.columns
     fig = Figure(figsize=(9, 6), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)

@@ -29,6 +29,7 @@ import os
 import re
 import shutil
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -245,6 +246,64 @@ def newest_run(runs: Path) -> Path | None:
     models = [p for name in registry.model_files() for p in runs.glob(f"*/{name}")
               if p.is_file()]
     return max(models, key=lambda p: p.stat().st_mtime).parent if models else None
+
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the picker shows of a run directory that holds a model."""
+
+    path: Path
+    """The run directory."""
+    brain: str
+    """run.brain of its config.toml ("" where it has none that racer reads)."""
+    unit: str
+    """What its history rows are: generation, episode ("" for an unknown brain)."""
+    rows: int
+    """Rows in history.csv: the generations or episodes it has finished."""
+    model: Path
+    """The model file ``racer play --load`` would watch: the best by validation, else the
+    latest (with ``final``: the latest)."""
+    mtime: float
+    """When its newest model file was written (seconds since the epoch)."""
+
+
+def list_runs(runs: Path, final: bool = False) -> list[RunInfo]:
+    """Every run directory directly in ``runs`` that holds a model file, the newest model
+    first (as ``newest_run`` chooses); none when ``runs`` is missing. Reads only config.toml
+    and counts history.csv's lines."""
+    try:
+        entries = [p for p in runs.iterdir() if p.is_dir()]
+    except OSError:
+        return []
+    found = []
+    for path in entries:
+        names = registry.model_files()
+        stamps = [(path / n).stat().st_mtime for n in names + [best_file(n) for n in names]
+                  if (path / n).is_file()]
+        if not stamps:
+            continue
+        try:
+            model = registry.model_path(path, final)
+        except RacerError:
+            continue
+        brain, unit = "", ""
+        try:
+            kind = registry.of_config(load_config(path / CONFIG))
+            brain, unit = kind.name, kind.unit
+        except RacerError:
+            pass
+        found.append(RunInfo(path, brain, unit, _rows(path / HISTORY), model, max(stamps)))
+    return sorted(found, key=lambda r: (-r.mtime, r.path.name))
+
+
+def _rows(history: Path) -> int:
+    """history.csv's rows after its header (0 when there is none)."""
+    try:
+        lines = history.read_bytes().splitlines()
+    except OSError:
+        return 0
+    return max(0, sum(1 for line in lines if line.strip()) - 1)
 
 
 def save_state(path: Path, state: dict[str, np.ndarray]) -> None:

@@ -68,6 +68,9 @@ class Session:
         self.round = 0
         """Round of the current generation: a brain may race several tracks per generation."""
         self._rounds: list[dict] = []
+        self.races: list[dict] = []
+        """Every race (round) finished: its track's seed (None for a file's without one),
+        the best and the mean score of its cars (``racer play --headless --json``)."""
 
     def track_for(self, index: int, round_: int = 0) -> Track:
         return self.fixed_track or generate_track(track_seed(self.seed, index, round_))
@@ -133,6 +136,8 @@ class Session:
             "car_steps": self._car_steps,
             "track_seed": -1 if self.fixed_track else world.track.seed,
         })
+        self.races.append({"track_seed": world.track.seed, "max": int(world.score.max()),
+                           "mean": round(float(world.score.mean()), 3)})
         self._obs = None
         if extra is None:  # the brain races another track before this generation ends
             self.round += 1

@@ -1,9 +1,11 @@
 """The desktop app: one pyglet window, the picker of brains, and the fixed-step loop.
 
-The simulation runs at a fixed 40 ticks per simulated second, decoupled from drawing: each
-frame adds ``dt * speed`` to an accumulator and runs one ``Session.tick()`` per 1/40 s in
-it; at "max" it runs as many ticks as fit in a frame's budget. The window holds no
-simulation or learning logic of its own: it draws the Session's world and sends it keys.
+The simulation runs at a fixed 40 ticks per simulated second, decoupled from drawing
+(racer/ui/pace.py: each frame runs the ticks due at the chosen speed, within a frame's time
+budget). The window holds no simulation or learning logic of its own: it draws the
+Session's world and sends it keys (racer/ui/actions.py, bound in racer/ui/keys.py).
+Going back to the picker keeps a training run (pick it again: it resumes where it was)
+and saves it into its run directory; closing the window saves every run kept.
 
 Import this module only after ``pyglet.options["headless"]`` is set (``racer.ui.launch``
 does it).
@@ -24,24 +26,31 @@ from pyglet.window import key, mouse
 from racer.agents import registry
 from racer.config import Config
 from racer.errors import RacerError
-from racer.track import Track, generate_track
+from racer.laps import LapTimes, standings
+from racer.track import Track
 from racer.training import Session
-from racer.training.rundir import RunDir, newest_run
+from racer.training.history import WINDOW
+from racer.training.rundir import newest_run
+from racer.ui.actions import RaceActions
 from racer.ui.camera import Camera
+from racer.ui.chart import MAX_POINTS, LiveChart
 from racer.ui.display import gl_config
-from racer.ui.hud import Hud, Overlay, race_status
-from racer.ui.menu import Menu
-from racer.ui.render import ASSETS, CarsView, DebugView, TrackView, load_image
-from racer.world import TICKS_PER_SECOND
+from racer.ui.hud import Hud, race_status
+from racer.ui.keys import KEYMAP, help_text, keys_markdown
+from racer.ui.leaderboard import Leaderboard
+from racer.ui.menu import Menu, Pick
+from racer.ui.overlay import Overlay, ui_scale
+from racer.ui.pace import SPEEDS, TICK, Pacer, speed_text
+from racer.ui.render import ASSETS, load_image
+from racer.ui.scene import RaceScene
 
-TICK = 1.0 / TICKS_PER_SECOND
-SPEEDS: tuple[float | str, ...] = (0.5, 1, 2, 4, 8, 16, 32, 64, "max")
-MAX_BUDGET = 0.014
-"""Seconds of a frame that "max" speed may spend on ticks, so the window stays responsive."""
-MAX_TICKS_PER_FRAME = 400
+__all__ = ["App", "AppOptions", "KEYMAP", "SPEEDS", "help_text", "keys_markdown"]
 
 DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
 """In "Drive yourself" the arrows drive the car instead."""
+LEADERBOARD_ROWS = 8
+CHART_ROWS = MAX_POINTS + WINDOW
+"""The newest history rows the chart needs (its 10-point averages look back)."""
 
 
 @dataclass
@@ -62,7 +71,19 @@ class AppOptions:
     height: int = 720
 
 
-class App(pyglet.window.Window):
+@dataclass
+class KeptRun:
+    """A race left for the picker, to resume where it was."""
+
+    kind: registry.BrainKind
+    run_config: Config
+    session: Session
+    run_dir: Path | None
+    model: Path | None
+    lap_times: LapTimes
+
+
+class App(RaceActions, pyglet.window.Window):
     """The window. ``page`` is "menu" or "race"; ``session`` drives the race of ``kind``."""
 
     def __init__(self, options: AppOptions, visible: bool = True) -> None:
@@ -74,37 +95,56 @@ class App(pyglet.window.Window):
             self.set_icon(load_image("icon.png"))
         self.keys = key.KeyStateHandler()
         self.push_handlers(self.keys)
-        self.menu = Menu([(k.title, k.description) for k in registry.BRAINS])
-        self.hud = Hud()
-        self.overlay = Overlay()
-        self.camera = Camera()
+        self.menu = Menu(registry.BRAINS, options.config, options.runs)
+        self.hud, self.chart, self.leaderboard = Hud(), LiveChart(), Leaderboard()
+        self.overlay, self.camera, self.scene, self.pacer = Overlay(), Camera(), RaceScene(), Pacer()
         self.page = "menu"
         self.kind: registry.BrainKind | None = None
         self.session: Session | None = None
+        self.kept: dict[str, KeptRun] = {}
+        """Training runs left for the picker, by brain name."""
         self.speed_index = SPEEDS.index(options.speed) if options.speed in SPEEDS else 1
         self.paused = self.debug = self.labels = self.training_view = False
         self.follow_leader = True
         self.selected = 0
         self.ticks_run = 0
         """Ticks simulated since the race began (what P stops)."""
+        self.waiting = ""
+        """Why the race waits for a key ("crashed": Drive yourself after a crash), or ""."""
+        self.typing: str | None = None
+        """The track seed being typed (G), or None."""
         self.message, self._message_until = "", 0.0
         self.run_dir: Path | None = None
-        self._accumulator = 0.0
-        self._frame_times: list[float] = []
-        self._views_track = None
-        self._track_view = self._cars_view = self._debug_view = None
+        self.model: Path | None = None
+        """The saved model the race drives, shown on screen."""
+        self.lap_times = LapTimes()
+        self._dirty = True
         self._rng = np.random.default_rng(options.config.run.seed)
         if options.brain is not None:
             self.start(options.brain)
 
     # ------------------------------------------------------------------ brains
 
-    def start(self, name: str) -> None:
-        """Leave the picker and race the brain of the registry called ``name``."""
-        kind = registry.kind(name)
-        config = self.options.config.with_overrides("run", brain=name)
-        model = self.options.load or newest_run(self.options.runs)
+    def start(self, choice: str | Pick) -> None:
+        """Leave the picker and race a brain of the registry: a name or the picker's Pick
+        (its model and settings). A kept run of that brain resumes unless the pick changes
+        its settings."""
+        pick = choice if isinstance(choice, Pick) else Pick(choice)
+        kind = registry.kind(pick.brain)
+        kept = self.kept.pop(kind.name, None)
+        self.menu.paused.pop(kind.name, None)
+        if kept is not None and not pick.overrides:
+            self._race(kept.kind, kept.run_config, kept.session, kept.lap_times)
+            self.run_dir, self.model = kept.run_dir, kept.model
+            self.say(f"resumed at {kind.unit} {kept.session.index + 1}")
+            return
+        config = self.options.config
+        for section, values in pick.overrides.items():
+            config = config.with_overrides(section, **values)
+        config = config.with_overrides("run", brain=kind.name)
+        model = pick.model or self.options.load or newest_run(self.options.runs)
         try:
+            config.check()
             shown = registry.model_path(model, self.options.final) if kind.watches and model \
                 else None
             brain = kind.build(config, config.run.seed, registry.Inputs(
@@ -113,49 +153,65 @@ class App(pyglet.window.Window):
             self.menu.message = str(error)
             self.page = "menu"
             return
-        self.kind, self.run_config = kind, config
-        self.session = Session(brain, config.run.seed, track=self.options.track,
-                               max_ticks=config.run.max_ticks)
-        self.page = "race"
-        self.selected, self.follow_leader, self.ticks_run = 0, True, 0
-        self.run_dir, self.paused = None, False
-        self.overlay.hide()
-        self._accumulator = 0.0
-        self._sync_views(jump=True)
-        self.camera.zoom = 0.55
+        session = Session(brain, config.run.seed, track=self.options.track,
+                          max_ticks=config.run.max_ticks)
+        self._race(kind, config, session, LapTimes())
+        self.run_dir, self.model = None, shown
         if shown is not None:
             self.say(f"watching {shown}", seconds=6.0)
+
+    def _race(self, kind, config: Config, session: Session, lap_times: LapTimes) -> None:
+        self.kind, self.run_config, self.session, self.lap_times = kind, config, session, lap_times
+        self.page = "race"
+        self.selected, self.follow_leader, self.ticks_run = 0, True, 0
+        self.paused, self.waiting, self.typing = False, "", None
+        self.overlay.hide()
+        self.pacer.reset()
+        self.scene.sync(session.world)
+        self.camera.jump(session.world.x[0], session.world.y[0])
+        self.camera.zoom = 0.55
 
     def _read_driving_keys(self) -> tuple[float, float]:
         steer = float(self.keys[key.LEFT]) - float(self.keys[key.RIGHT])
         return steer, float(self.keys[key.UP])
 
     def back_to_menu(self) -> None:
-        self._delete_views()
+        """To the picker. A run that learns is kept, to resume, and saved (when a generation
+        or episode has finished) into its run directory."""
+        kind, session = self.kind, self.session
+        self.menu.message = ""
+        if kind.trains and (len(session.history) or session.world.tick):
+            self.kept[kind.name] = KeptRun(kind, self.run_config, session, self.run_dir,
+                                           self.model, self.lap_times)
+            saved = self.save() if session.brain.can_save else None
+            self.kept[kind.name].run_dir = self.run_dir
+            where = f"; saved in {self.run_dir}" if saved else ""
+            self.menu.paused[kind.name] = f"{kind.unit} {session.index + 1}, paused{where}"
+            self.menu.message = (f"{kind.title} kept at {kind.unit} {session.index + 1}"
+                                 f"{where}: pick it again to resume")
+        self.scene.delete()
         self.session, self.kind, self.page = None, None, "menu"
         self.overlay.hide()
+        self.menu.refresh_runs()
+
+    def on_close(self) -> None:
+        """Save every run that learns, the current one and those kept, then close."""
+        if self.page == "race":
+            self.back_to_menu()
+        for kept in self.kept.values():
+            if kept.session.brain.can_save and kept.run_dir is None:
+                self.kind, self.session, self.run_config = kept.kind, kept.session, kept.run_config
+                self.save()
+        super().on_close()
 
     # ------------------------------------------------------------------ the loop
 
     def update(self, dt: float) -> None:
-        """One frame of simulation: as many fixed ticks as the accumulator holds."""
-        self._frame_times = (self._frame_times + [dt])[-60:]
-        if self.page != "race" or self.paused:
+        """One frame: the ticks due (none while paused or waiting), then the camera."""
+        if self.page != "race":
             return
-        speed = SPEEDS[self.speed_index]
-        ticks = 0
-        if speed == "max":
-            start = time.perf_counter()
-            while time.perf_counter() - start < MAX_BUDGET and ticks < MAX_TICKS_PER_FRAME:
-                self._tick()
-                ticks += 1
-        else:
-            self._accumulator = min(self._accumulator + dt * speed, MAX_TICKS_PER_FRAME * TICK)
-            while self._accumulator >= TICK - 1e-9:  # the epsilon absorbs float sums of dt
-                self._tick()
-                self._accumulator -= TICK
-                ticks += 1
-        self._sync_views()
+        self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
+                         paused=self.paused or bool(self.waiting))
         world = self.session.world
         if self.follow_leader:
             self.selected = world.leader
@@ -163,86 +219,120 @@ class App(pyglet.window.Window):
         self.camera.follow(world.x[self.selected], world.y[self.selected], dt)
 
     def _tick(self) -> None:
+        if self.waiting:
+            return
+        races = len(self.session.races)
         self.session.tick()
         self.ticks_run += 1
-
-    def _sync_views(self, jump: bool = False) -> None:
-        """Rebuild the static geometry when the world has moved to another track."""
         world = self.session.world
-        if self._views_track is world.track and not jump:
-            return
-        self._delete_views()
-        self._track_view = TrackView(world.track)
-        self._cars_view = CarsView(world.n_cars)
-        self._debug_view = DebugView(world.track)
-        self._views_track = world.track
-        if jump:
-            self.camera.jump(world.x[0], world.y[0])
+        if world.tick == 1:
+            self.lap_times.start(world)
+        self.lap_times.update(world)
+        if len(self.session.races) > races and self.kind.keyboard and not world.alive.all():
+            self.waiting = "crashed"
+            self.say(f"crashed after {self.session.races[-1]['max']} checkpoints: any key for "
+                     "the next race, R for the same track", seconds=3600.0)
 
-    def _delete_views(self) -> None:
-        for view in (self._track_view, self._cars_view, self._debug_view):
-            if view is not None:
-                view.delete()
-        self._track_view = self._cars_view = self._debug_view = None
-        self._views_track = None
+    def draw(self, dt: float) -> None:
+        """The event loop's redraw: the picker only when something changed (so an idle
+        picker costs nothing), a race every frame after its ticks."""
+        self.update(dt)
+        if self.page == "menu" and not self._dirty and not self.overlay.visible:
+            return
+        self._dirty = False
+        super().draw(dt)
 
     # ------------------------------------------------------------------ drawing
 
+    @property
+    def ui_scale(self) -> float:
+        """Text and panel scale: 1 at 1280 x 720, with the window's size (overlay.ui_scale)
+        and the screen's pixel ratio (HiDPI)."""
+        return max(0.6, ui_scale(self.width, self.height)) * self.get_pixel_ratio()
+
     def on_draw(self) -> None:
         self.clear()
-        width, height = self.width, self.height
+        width, height, scale = self.width, self.height, self.ui_scale
         if self.page == "menu":
             self.view = Mat4()
-            self.menu.draw(width, height)
-            self.overlay.draw(width, height)
+            self.menu.draw(width, height, scale)
+            self.overlay.draw(width, height, scale)
             return
         world = self.session.world
         if not self.training_view:
             self.view = self.camera.view(width, height)
-            self._track_view.draw()
-            labels = [str(s) for s in world.score] if self.labels else None
-            self._cars_view.update(world.x, world.y, world.angle, world.alive, self.selected,
-                                   labels)
-            self._cars_view.draw()
-            if self.debug:
-                self._debug_view.update(world, self.selected)
-                self._debug_view.draw()
+            self.scene.draw(world, self.selected, self.labels, self.debug, self.camera.zoom)
         self.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
-        self.hud.update(self.status_lines(), self.session.history.rows, self.message, width,
-                        height)
+        lines = self.status_lines()
+        if self.training_view:
+            lines += ["", "TRAINING VIEW: the track is not drawn, so learning runs faster;",
+                      "N shows it again"]
+        self.hud.update(lines, self.message, width, height, scale)
         self.hud.draw()
-        self.overlay.draw(width, height)
+        board_top = height - 8
+        self.leaderboard.update(self._standings(), self.selected, width - 8, board_top, scale,
+                                *self._best_laps())
+        self.leaderboard.draw()
+        chart_w, chart_h = 320 * scale, 160 * scale
+        self.chart.update(self.session.history.tail(CHART_ROWS), self.kind.unit, width - chart_w - 8,
+                          8 + 40 * scale, chart_w, chart_h, scale)
+        self.chart.draw()
+        self.overlay.draw(width, height, scale)
+
+    def _standings(self) -> list[dict]:
+        rows = standings(self.session.world, self.lap_times)
+        shown = rows[:LEADERBOARD_ROWS]
+        if all(r["car"] != self.selected for r in shown):
+            shown += [r for r in rows if r["car"] == self.selected]
+        return shown
+
+    def _best_laps(self) -> tuple[float | None, float | None]:
+        race = self.lap_times.race_best
+        return (race[0] if race else None), self.lap_times.run_best
 
     def status_lines(self) -> list[str]:
-        speed = SPEEDS[self.speed_index]
+        speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
         return race_status(self.kind.title, self.kind.unit, self.session, self.selected,
-                           speed if speed == "max" else f"{speed:g}x", self.fps, self.paused,
-                           self.debug, self.run_dir)
+                           speed, self.fps, self.paused, self.debug, self.run_dir,
+                           self.model)
 
     @property
     def fps(self) -> float:
-        frames = self._frame_times
-        return len(frames) / sum(frames) if frames and sum(frames) > 0 else 0.0
+        return self.pacer.fps
 
     def say(self, message: str, seconds: float = 4.0) -> None:
         self.message, self._message_until = message, time.perf_counter() + seconds
 
+    def on_resize(self, width: int, height: int):
+        self._dirty = True
+        return super().on_resize(width, height)
+
+    def on_expose(self) -> None:
+        self._dirty = True
+
     # ------------------------------------------------------------------ input
 
     def on_key_press(self, symbol: int, modifiers: int):
+        self._dirty = True
         if self.page == "menu":
-            return self._menu_key(symbol)
+            return self._menu_key(symbol, modifiers)
+        if self.typing is not None:
+            self.seed_key(symbol)
+            return pyglet.event.EVENT_HANDLED
+        if self.waiting and symbol not in (key.ESCAPE, key.F1, key.R):
+            self.waiting, self.message = "", ""  # the next race begins
+            return pyglet.event.EVENT_HANDLED
         if self.kind.keyboard and symbol in DRIVING_KEYS:
             return pyglet.event.EVENT_HANDLED
         for binding in KEYMAP:
             if symbol in binding.keys:
-                binding.action(self)
+                getattr(self, binding.action)()
                 return pyglet.event.EVENT_HANDLED
         return None
 
-    def _menu_key(self, symbol: int):
+    def _menu_key(self, symbol: int, modifiers: int):
         if symbol == key.ESCAPE:
             if self.overlay.visible:
                 self.overlay.hide()
@@ -250,125 +340,34 @@ class App(pyglet.window.Window):
                 self.close()
         elif symbol == key.F1:
             self.toggle_help()
-        elif symbol in (key.UP, key.DOWN):
-            self.menu.move(-1 if symbol == key.UP else 1)
-        elif symbol in (key.ENTER, key.RETURN, key.SPACE):
-            self.start(registry.BRAINS[self.menu.selected].name)
-        elif key._1 <= symbol < key._1 + len(registry.BRAINS):
-            self.start(registry.BRAINS[symbol - key._1].name)
+        else:
+            pick = self.menu.key(symbol, modifiers)
+            if pick is not None:
+                self.start(pick)
         return pyglet.event.EVENT_HANDLED
 
     def on_mouse_press(self, x, y, button, modifiers):
+        self._dirty = True
         if self.page == "menu" and button == mouse.LEFT:
-            hit = self.menu.hit(x, y)
-            if hit is not None:
-                self.start(registry.BRAINS[hit].name)
+            pick = self.menu.click(x, y)
+            if pick is not None:
+                self.start(pick)
 
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
+        self._dirty = True
         if self.page == "race":
             self.camera.drag(dx, dy)
 
     def on_mouse_scroll(self, x, y, scroll_x, scroll_y):
+        self._dirty = True
         if self.page == "race":
             self.camera.zoom_by(1.15 ** scroll_y)
-
-    # ------------------------------------------------------------------ actions
-
-    def toggle_help(self) -> None:
-        if self.overlay.visible == "help":
-            self.overlay.hide()
-        else:
-            self.overlay.show_text("help", help_text())
-
-    def toggle_debug(self) -> None:
-        self.debug = not self.debug
-
-    def toggle_pause(self) -> None:
-        self.paused = not self.paused
-
-    def new_track(self) -> None:
-        seed = int(self._rng.integers(2**30))
-        self.session.restart(generate_track(seed))
-        self.session.tick()  # the new round begins now, so the views follow at once
-        self._sync_views(jump=True)
-        self.say(f"new track: seed {seed}")
-
-    def toggle_fullscreen(self) -> None:
-        try:
-            self.set_fullscreen(not self.fullscreen)
-        except Exception as error:  # no screen to go fullscreen on (headless)
-            self.say(f"fullscreen is not available here ({type(error).__name__})")
-
-    def toggle_free_camera(self) -> None:
-        self.camera.free = not self.camera.free
-        self.say("free camera: drag with the mouse" if self.camera.free else "camera follows")
-
-    def previous_car(self) -> None:
-        self.follow_leader = False
-        self.selected = (self.selected - 1) % self.session.world.n_cars
-
-    def next_car(self) -> None:
-        self.follow_leader = False
-        self.selected = (self.selected + 1) % self.session.world.n_cars
-
-    def follow_the_leader(self) -> None:
-        self.follow_leader, self.camera.free = True, False
-
-    def zoom_in(self) -> None:
-        self.camera.zoom_by(1.25)
-
-    def zoom_out(self) -> None:
-        self.camera.zoom_by(0.8)
-
-    def slower(self) -> None:
-        self.speed_index = max(0, self.speed_index - 1)
-
-    def faster(self) -> None:
-        self.speed_index = min(len(SPEEDS) - 1, self.speed_index + 1)
-
-    def toggle_labels(self) -> None:
-        self.labels = not self.labels
-
-    def toggle_training_view(self) -> None:
-        self.training_view = not self.training_view
 
     def back(self) -> None:
         if self.overlay.visible:
             self.overlay.hide()
         else:
             self.back_to_menu()
-
-    def save(self) -> None:
-        brain = self.session.brain
-        if brain.model_file is None:
-            self.say(f"nothing to save: {self.kind.title} has no model")
-            return
-        if not brain.can_save:
-            self.say(f"nothing to save yet: no {self.kind.unit} has finished")
-            return
-        model = RunDir.snapshot(self._run_path(), self.run_config, self.session.history, brain)
-        self.say(f"saved {model}")
-
-    def show_history(self) -> None:
-        if self.overlay.visible == "history":
-            self.overlay.hide()
-            return
-        if not len(self.session.history):
-            self.say(f"no history yet: the first {self.kind.unit} has not finished")
-            return
-        path = self._run_path()
-        path.mkdir(parents=True, exist_ok=True)
-        figure = RunDir(path, self.run_config).plot(self.session.history)
-        with open(figure, "rb") as file:
-            self.overlay.show_image("history", pyglet.image.load(str(figure), file=file))
-        self.say(f"wrote {figure}")
-
-    def _run_path(self) -> Path:
-        """This session's run directory in runs/, named when first needed."""
-        if self.run_dir is None:
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            self.run_dir = self.options.runs / f"window-{self.kind.name}-{stamp}"
-        return self.run_dir
 
     # ------------------------------------------------------------------ headless
 
@@ -387,61 +386,18 @@ class App(pyglet.window.Window):
             if on_frame is not None:
                 on_frame()
             count += 1
-            if self.page != "race" and ticks is not None and frames is None:
-                break  # the picker does not tick
+            if (self.page != "race" or self.waiting) and ticks is not None and frames is None:
+                break  # the picker does not tick, nor a race that waits for a key
         pyglet.gl.glFinish()
         wall = time.perf_counter() - start
-        return {"frames": count, "ticks": self.ticks_run, "wall_s": round(wall, 3),
-                "frames_per_s": round(count / wall, 1) if wall else 0.0,
-                "real_time_factor": round(self.ticks_run * TICK / wall, 1) if wall else 0.0}
+        result = {"frames": count, "ticks": self.ticks_run, "wall_s": round(wall, 3),
+                  "frames_per_s": round(count / wall, 1) if wall else 0.0,
+                  "real_time_factor": round(self.ticks_run * TICK / wall, 1) if wall else 0.0}
+        if self.session is not None:
+            result["races"] = list(self.session.races)
+        return result
 
     def screenshot(self, path: str | Path) -> None:
         self.switch_to()
         self.on_draw()
         pyglet.image.get_buffer_manager().get_color_buffer().save(str(path))
-
-
-@dataclass(frozen=True)
-class Binding:
-    keys: tuple[int, ...]
-    name: str
-    action: Callable[[App], None]
-    help: str
-
-
-KEYMAP = (
-    Binding((key.F1,), "F1", App.toggle_help, "show or hide this help"),
-    Binding((key.D,), "D", App.toggle_debug,
-            "debug view: rays, walls, checkpoints, inputs, outputs"),
-    Binding((key.S,), "S", App.save, "save the model and config into the run directory"),
-    Binding((key.H,), "H", App.show_history, "reward-history plot: writes history.png, shows it"),
-    Binding((key.P,), "P", App.toggle_pause, "pause or resume"),
-    Binding((key.T,), "T", App.new_track, "a new track (the current round starts over)"),
-    Binding((key.F,), "F", App.toggle_fullscreen, "fullscreen on or off"),
-    Binding((key.C,), "C", App.toggle_free_camera, "free camera: drag the world with the mouse"),
-    Binding((key.LEFT,), "Left", App.previous_car, "select the previous car"),
-    Binding((key.RIGHT,), "Right", App.next_car, "select the next car"),
-    Binding((key.UP,), "Up", App.follow_the_leader, "follow the leader"),
-    Binding((key.PLUS, key.EQUAL, key.NUM_ADD), "+", App.zoom_in, "zoom in (or the wheel)"),
-    Binding((key.MINUS, key.NUM_SUBTRACT), "-", App.zoom_out, "zoom out"),
-    Binding((key.BRACKETLEFT,), "[", App.slower, "slower: 1/2x to 64x and max"),
-    Binding((key.BRACKETRIGHT,), "]", App.faster, "faster"),
-    Binding((key.L,), "L", App.toggle_labels, "car labels (scores) on or off"),
-    Binding((key.N,), "N", App.toggle_training_view, "training view: skip drawing the track"),
-    Binding((key.ESCAPE,), "Esc", App.back, "back to the picker, or quit"),
-)
-"""Every key of the race screen, bound to the App method it calls: the dispatch, the help
-overlay and the README's key table are made from this."""
-
-
-def help_text() -> str:
-    lines = ["Keys", ""] + [f"  {b.name:<6} {b.help}" for b in KEYMAP]
-    lines += ["", "  Drive yourself: Up accelerates, Left / Right steer.", "  Mouse wheel: zoom."]
-    return "\n".join(lines)
-
-
-def keys_markdown() -> str:
-    """The README's table of keys, made from KEYMAP."""
-    rows = ["| key | what it does |", "|---|---|"]
-    rows += [f"| `{b.name}` | {b.help} |" for b in KEYMAP]
-    return "\n".join(rows)

@@ -1,45 +1,69 @@
-"""The heads-up display: what the run is doing, in the window's corner, and a small live
-chart of max and mean per generation. Drawn in window px, on top of the world."""
+"""The heads-up display: what the run is doing, in words and units, in the window's
+top-left corner, and the message line at the bottom. Drawn in window px, on top of the
+world; its text scales with the window (``scale``, 1.0 at 1280 x 720)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pyglet
 from pyglet import shapes
 
-from racer.world import TICKS_PER_SECOND
+from racer.world import TICKS_PER_SECOND, laps
 
 PANEL = (20, 24, 28, 190)
 TEXT = (235, 238, 240, 255)
-MAX_COLOUR, MEAN_COLOUR = (90, 170, 255), (255, 170, 60)
-CHART_W, CHART_H, CHART_POINTS = 220, 70, 100
+FONT_SIZE, WIDTH = 10.5, 450
+INPUT_NAMES = ("left", "front-left", "front", "front-right", "right")
+"""The five rays, left to right, as the debug lines name them."""
+
+
+def plural(count: int, word: str) -> str:
+    return f"{count} {word}" if count == 1 else f"{count} {word}s"
 
 
 def race_status(title: str, unit: str, session, selected: int, speed: str, fps: float,
-                paused: bool, debug: bool, run_dir: Path | None) -> list[str]:
+                paused: bool, debug: bool, run_dir: Path | None,
+                model: Path | None = None) -> list[str]:
     """The HUD's lines for a race of ``session`` (a training.Session) of the brain called
-    ``title`` whose history rows are ``unit``s; ``selected``: the car the camera follows."""
-    world, brain, rows = session.world, session.brain, session.history.rows
-    best = max((r[brain.best_column] for r in rows), default=0)
-    last = f"{_num(rows[-1]['max'])} / {rows[-1]['mean']:.1f}" if rows else "-"
-    lines = [
-        title + ("   PAUSED" if paused else ""),
-        f"{unit} {session.index + 1}" + (f", track {session.round + 1} of {brain.rounds}"
-                                         if brain.rounds > 1 else ""),
-        f"time {world.tick / TICKS_PER_SECOND:4.1f} / "
-        f"{world.max_ticks / TICKS_PER_SECOND:.0f} s",
-        f"cars alive {world.n_alive} of {world.n_cars}",
-        f"best so far {_num(best)}   last max / mean {last}",
-        f"car {selected + 1}: {int(world.score[selected])} checkpoints",
-        f"speed {speed}   {fps:.0f} fps",
-        *brain.status(),
-    ]
+    ``title`` whose history rows are ``unit``s; ``selected``: the car the camera follows;
+    ``speed``: the speed line (asked and real); ``model``: the saved model it drives."""
+    world, brain, history = session.world, session.brain, session.history
+    per_track = brain.rounds > 1
+    lines = [title + ("   PAUSED (P resumes)" if paused else "")]
+    if model is not None:
+        lines.append(f"model {model}")
+    lines.append(f"{unit} {session.index + 1}" + (
+        f", track {session.round + 1} of {brain.rounds}" if per_track else ""))
+    seed = world.track.seed
+    lines.append(f"track seed {seed}" if seed is not None else f"track {world.track.name}")
+    lines.append(f"time {world.tick / TICKS_PER_SECOND:4.1f} of "
+                 f"{world.max_ticks / TICKS_PER_SECOND:.0f} s   "
+                 f"cars alive {world.n_alive} of {world.n_cars}")
+    last = history.last
+    if last is not None:
+        best = float(np.nanmax(history.column(brain.best_column)))
+        what = " (a car's mean a track)" if per_track else ""
+        lines.append(f"best {unit} so far: max {_num(best)}{what}")
+        lines.append(f"last {unit}: max {_num(last['max'])}, mean {last['mean']:.1f}")
+    score = int(world.score[selected])
+    k = len(world.checkpoints)
+    state = "CRASHED, " if not world.alive[selected] else ""
+    lines.append(f"car {selected + 1}: {state}{plural(score, 'checkpoint')} on this track, "
+                 f"lap {int(laps(score, k)) + 1}, {world.speed[selected]:.1f} px/tick")
+    lines.append(f"{speed}   {fps:.0f} fps")
+    lines.extend(brain.status())
     if debug:
-        lines.append("in  " + " ".join(f"{v:.2f}" for v in world.observe()[selected]))
+        obs = world.observe()[selected]
+        lines.append("inputs: " + "  ".join(f"{n} {v:.2f}" for n, v in
+                                            zip(INPUT_NAMES[:3], obs[:3], strict=True)))
+        lines.append("        " + "  ".join(f"{n} {v:.2f}" for n, v in
+                                            zip(INPUT_NAMES[3:], obs[3:5], strict=True))
+                     + f"  speed {obs[5]:.2f} of max")
         if session.last_actions is not None:
             steer, throttle = session.last_actions[selected]
-            lines.append(f"out steer {steer:+.2f} throttle {throttle:.2f}")
+            lines.append(f"outputs: steer {steer:+.2f} (+ left), throttle {throttle:.2f}")
     if run_dir is not None:
         lines.append(f"run dir {run_dir}")
     return lines
@@ -53,92 +77,39 @@ class Hud:
     def __init__(self) -> None:
         self.batch = pyglet.graphics.Batch()
         back, front = pyglet.graphics.Group(0), pyglet.graphics.Group(1)
-        self._front = front
-        self.panel = shapes.Rectangle(8, 8, 310, 10, color=PANEL, batch=self.batch, group=back)
-        self.label = pyglet.text.Label("", font_size=10, x=16, y=0, width=296, multiline=True,
-                                       anchor_y="top", color=TEXT, batch=self.batch,
-                                       group=front)
+        self.panel = shapes.Rectangle(8, 8, WIDTH, 10, color=PANEL, batch=self.batch,
+                                      group=back)
+        self.label = pyglet.text.Label("", font_size=FONT_SIZE, x=16, y=0, width=WIDTH - 16,
+                                       multiline=True, anchor_y="top", color=TEXT,
+                                       batch=self.batch, group=front)
         self.message = pyglet.text.Label("", font_size=12, x=0, y=0, anchor_x="center",
                                          color=(255, 235, 140, 255), batch=self.batch,
                                          group=front)
-        self.chart_back = shapes.Rectangle(0, 0, CHART_W, CHART_H, color=PANEL,
-                                           batch=self.batch, group=back)
-        self._lines: list[shapes.Line] = []
-        self._chart_rows = -1
-        self._text = ""
+        self._text, self._scale = "", 0.0
 
-    def update(self, lines: list[str], history_rows: list[dict], message: str,
-               width: int, height: int) -> None:
+    def update(self, lines: list[str], message: str, width: int, height: int,
+               scale: float = 1.0) -> None:
         text = "\n".join(lines)
-        if text != self._text:  # relayout only when something changed
+        if text != self._text or scale != self._scale:  # relayout only on a change
+            if scale != self._scale:
+                self.label.font_size = FONT_SIZE * scale
+                self.message.font_size = 12 * scale
+                self.label.width = int((WIDTH - 16) * scale)
+                self._scale = scale
             self.label.text = text
             self._text = text
-        self.label.y = height - 16
-        self.panel.height = self.label.content_height + 16
+        pad = 8 * scale
+        self.label.x, self.label.y = int(8 + pad), int(height - 8 - pad)
+        self.panel.width = WIDTH * scale
+        self.panel.height = self.label.content_height + 2 * pad
         self.panel.y = height - 8 - self.panel.height
         self.message.text = message
-        self.message.x, self.message.y = width // 2, 24
-        self.chart_back.x, self.chart_back.y = width - CHART_W - 8, height - CHART_H - 8
-        if len(history_rows) != self._chart_rows:
-            self._draw_chart(history_rows[-CHART_POINTS:])
-            self._chart_rows = len(history_rows)
+        self.message.x, self.message.y = width // 2, int(24 * scale)
 
-    def _draw_chart(self, rows: list[dict]) -> None:
-        for line in self._lines:
-            line.delete()
-        self._lines = []
-        if len(rows) < 2:
-            return
-        top = max(max(r["max"] for r in rows), 1)
-        x0, y0 = self.chart_back.x + 6, self.chart_back.y + 6
-        w, h = CHART_W - 12, CHART_H - 12
-        for key, colour in (("max", MAX_COLOUR), ("mean", MEAN_COLOUR)):
-            points = [(x0 + w * i / (len(rows) - 1), y0 + h * r[key] / top)
-                      for i, r in enumerate(rows)]
-            for (ax, ay), (bx, by) in zip(points[:-1], points[1:], strict=True):
-                self._lines.append(shapes.Line(ax, ay, bx, by, thickness=1.5, color=colour,
-                                               batch=self.batch, group=self._front))
+    @property
+    def bottom(self) -> float:
+        """The panel's lowest y, window px (what may go below it)."""
+        return self.panel.y
 
     def draw(self) -> None:
         self.batch.draw()
-
-
-class Overlay:
-    """A centred panel of text (the F1 help) or a picture (the H history plot)."""
-
-    def __init__(self) -> None:
-        self.batch = pyglet.graphics.Batch()
-        back, front = pyglet.graphics.Group(0), pyglet.graphics.Group(1)
-        self.panel = shapes.Rectangle(0, 0, 10, 10, color=(15, 18, 22, 225), batch=self.batch,
-                                      group=back)
-        self.label = pyglet.text.Label("", font_name="monospace", font_size=11,
-                                       multiline=True, width=640, anchor_x="center",
-                                       anchor_y="center", color=TEXT, batch=self.batch,
-                                       group=front)
-        self.image: pyglet.image.AbstractImage | None = None
-        self.visible = ""
-        """Which overlay shows: "" (none), "help" or "history"."""
-
-    def show_text(self, name: str, text: str) -> None:
-        self.label.text, self.image, self.visible = text, None, name
-
-    def show_image(self, name: str, image) -> None:
-        self.label.text, self.image, self.visible = "", image, name
-
-    def hide(self) -> None:
-        self.visible = ""
-
-    def draw(self, width: int, height: int) -> None:
-        if not self.visible:
-            return
-        if self.image is not None:
-            scale = min(1.0, 0.9 * width / self.image.width, 0.9 * height / self.image.height)
-            w, h = self.image.width * scale, self.image.height * scale
-        else:
-            w, h = self.label.content_width + 40, self.label.content_height + 40
-        self.panel.x, self.panel.y = (width - w) / 2 - 10, (height - h) / 2 - 10
-        self.panel.width, self.panel.height = w + 20, h + 20
-        self.label.x, self.label.y = width // 2, height // 2
-        self.batch.draw()
-        if self.image is not None:
-            self.image.blit((width - w) / 2, (height - h) / 2, width=w, height=h)

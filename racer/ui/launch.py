@@ -42,6 +42,5 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
             result["message"] = app.menu.message
         app.close()
         return result
-    pyglet.clock.schedule(app.update)
-    pyglet.app.run(1 / 60)
+    pyglet.app.run(1 / 60)  # App.draw runs each frame's ticks, and skips an idle picker
     return None

@@ -12,7 +12,10 @@ triangle builders it draws with. Each view owns one ``pyglet.graphics.Batch``:
 - :class:`CarsView`: N tinted car sprites, the selected car's highlight ring and optional
   labels, moved from the world's arrays each frame without making new shapes;
 - :class:`DebugView`: the walls as thin lines, every checkpoint as a dot, the selected
-  car's next checkpoint, its 5 rays to where they hit and its crash disc.
+  car's next checkpoint, its 5 rays to where they hit with their readings, its crash disc.
+
+Text (:class:`WorldText`) stands at a world point but keeps its size in window px at any
+zoom; ``zoom`` (window px per world px) says how much world it covers (:func:`declutter`).
 
 Draw them in that order: track, cars, debug.
 """
@@ -171,6 +174,70 @@ def _start_line(track: Track) -> tuple[np.ndarray, np.ndarray]:
     return quads(a0, b0, a1, b1), colours
 
 
+# -------------------------------------------------------------------------------- labels
+
+_WORLD_AT = ("gl_Position = window.projection * window.view * m_translate * m_anchor * "
+             "m_rotation * vec4(position + view_translation + v_anchor, 1.0) * visible;")
+_SCREEN_AT = ("gl_Position = window.projection * (window.view * m_translate * vec4(0, 0, 0, 1)"
+              " + m_rotation * vec4(position + view_translation + v_anchor, 0.0)) * visible;")
+PT = 96.0 / 72.0  # window px per point of font size (pyglet's default 96 dpi)
+
+
+def screen_text_shader() -> pyglet.graphics.shader.ShaderProgram:
+    """pyglet's text shader with one change: only the label's position goes through
+    ``window.view``; its glyphs are laid out from there in window px (unscaled)."""
+    from pyglet.text.layout import base
+    if _WORLD_AT not in base.layout_vertex_source:
+        raise RuntimeError("pyglet's text shader changed: update render._WORLD_AT")
+    return pyglet.gl.current_context.create_program(
+        (base.layout_vertex_source.replace(_WORLD_AT, _SCREEN_AT), "vertex"),
+        (base.layout_fragment_source, "fragment"))
+
+
+def declutter(x: np.ndarray, y: np.ndarray, widths: np.ndarray,
+              heights: np.ndarray) -> np.ndarray:
+    """Which of the boxes centred at ``x, y`` of ``widths`` by ``heights`` (all (L,), one
+    unit) to show, greedily in the given order: a box shows unless it overlaps one shown
+    before it; the first always shows. Returns (L,) bool."""
+    x, y, w, h = (np.asarray(a, dtype=float) for a in (x, y, widths, heights))
+    overlap = ((np.abs(x[:, None] - x[None, :]) < (w[:, None] + w[None, :]) / 2)
+               & (np.abs(y[:, None] - y[None, :]) < (h[:, None] + h[None, :]) / 2))
+    shown = np.zeros(len(x), dtype=bool)
+    for i in range(len(x)):  # sequential by nature: each choice depends on those before
+        shown[i] = not (overlap[i, :i] & shown[:i]).any()
+    return shown
+
+
+class WorldText:
+    """A label at a world point, its glyphs in window px (:func:`screen_text_shader`), over
+    a dark twin 1.5 window px down-right so that it reads on white kerbs and cars too."""
+
+    def __init__(self, batch: pyglet.graphics.Batch, order: int, color=(255, 255, 255, 255),
+                 **style) -> None:
+        self.shadow, self.label = (
+            pyglet.text.Label("", x=1e9, color=c, batch=batch, program=screen_text_shader(),
+                              group=pyglet.graphics.Group(order + k), **style)
+            for k, c in enumerate([(0, 0, 0, 220), color]))
+
+    def set(self, text: str, x: float, y: float, zoom: float = 1.0,
+            anchor: tuple[str, str] | None = None, visible: bool = True) -> None:
+        """``text`` at world (x, y) px by ``anchor`` (x, y); sets only what changed."""
+        for label, d in ((self.shadow, 1.5 / zoom), (self.label, 0.0)):
+            if label.visible != visible:
+                label.visible = visible
+            if not visible:
+                continue
+            if label.text != text:
+                label.text = text
+            if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
+                label.anchor_x, label.anchor_y = anchor
+            label.position = (x + d, y - d, 0.0)
+
+    def delete(self) -> None:
+        self.shadow.delete()
+        self.label.delete()
+
+
 # --------------------------------------------------------------------------------- views
 
 
@@ -198,18 +265,19 @@ class TrackView:
 class CarsView:
     """N car sprites, updated from the world's arrays each frame (no per-frame allocation
     of shapes): car i tinted ``CAR_COLOURS[i % len(CAR_COLOURS)]``, crashed cars faded to
-    ``CRASHED_OPACITY``, the selected car ringed, optional labels above the cars."""
+    ``CRASHED_OPACITY``, the selected car ringed, optional labels above them, decluttered."""
 
     RING_RADIUS = 44.0
-    LABEL_OFFSET = 40.0
-    """Height of a label's baseline above its car's centre, px."""
+    LABEL_OFFSET = 52.0
+    """Height of a label's baseline above its car's centre, world px (clear of the ring)."""
+    LABEL_FONT = 12.0
+    """Size of a label, points on screen, whatever the zoom."""
 
     def __init__(self, n_cars: int) -> None:
         self.n_cars = n_cars
         self.batch = pyglet.graphics.Batch()
         ring_group = MeshGroup(flat_shader(), order=0)
         car_group = pyglet.graphics.Group(order=1)
-        self._label_group = pyglet.graphics.Group(order=2)
         image = load_image("car.png")
         image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
         self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
@@ -223,15 +291,16 @@ class CarsView:
         self._ring_shape = halo.positions().reshape(-1, 2)
         self._ring = DynamicMesh(halo, self.batch, ring_group)
         self._ring.set(self._ring_shape + 1e9)  # out of sight until a car is selected
-        self.labels: list[pyglet.text.Label] = []
+        self.labels: dict[int, WorldText] = {}  # car -> its label, made once, on first use
         self._state = np.full((4, n_cars), np.nan)  # x, y, angle, alive as last drawn
-        self._labels_shown = False
 
     def update(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray, alive: np.ndarray,
-               selected: int | None = None, labels: list[str] | None = None) -> None:
+               selected: int | None = None, labels: dict[int, str] | list[str] | None = None,
+               *, zoom: float = 1.0) -> None:
         """Move the sprites to the cars: ``x, y`` px, ``angle`` degrees CCW, ``alive`` bool,
-        each ``(N,)``; ring car ``selected``; label car i with ``labels[i]`` (hidden when
-        ``labels`` is None). Only sprites whose state changed are touched."""
+        each ``(N,)``; ring car ``selected``. ``labels``: car -> text, highest priority
+        first (a list: car i -> ``labels[i]``), each shown unless its box at ``zoom`` (window
+        px per world px) overlaps one before it. Only sprites whose state changed move."""
         new = np.stack([np.asarray(x, float), np.asarray(y, float),
                         np.asarray(angle, float), np.asarray(alive, float)])
         if new.shape != (4, self.n_cars):
@@ -250,30 +319,26 @@ class CarsView:
             self._ring.set(self._ring_shape + new[:2, selected])
         else:
             self._ring.set(self._ring_shape + 1e9)
-        self._update_labels(new, labels)
+        if isinstance(labels, list | tuple):
+            labels = dict(enumerate(labels))
+        self._update_labels(new, labels or {}, zoom)
 
-    def _update_labels(self, state: np.ndarray, labels: list[str] | None) -> None:
-        if labels is None:
-            if self._labels_shown:
-                for label in self.labels:
-                    label.visible = False
-                self._labels_shown = False
-            return
-        if not self.labels:
-            self.labels = [
-                pyglet.text.Label("", font_size=14, weight="bold", anchor_x="center",
-                                  anchor_y="baseline", color=(255, 255, 255, 255),
-                                  batch=self.batch, group=self._label_group)
-                for _ in range(self.n_cars)
-            ]
-        for i, label in enumerate(self.labels):
-            text = labels[i] if i < len(labels) else ""
-            if label.text != text:
-                label.text = text
-            label.position = (float(state[0, i]), float(state[1, i]) + self.LABEL_OFFSET, 0.0)
-            if not self._labels_shown:
-                label.visible = True
-        self._labels_shown = True
+    def _update_labels(self, state: np.ndarray, labels: dict[int, str], zoom: float) -> None:
+        cars = [i for i, text in labels.items() if 0 <= i < self.n_cars and text]
+        px = self.LABEL_FONT * PT
+        # Box of a label, world px: bold digits are about 0.62 em wide, 0.75 em tall.
+        widths = (np.array([len(labels[i]) for i in cars]) * 0.62 * px + 6) / zoom
+        height = (0.75 * px + 4) / zoom
+        x, y = state[0, cars], state[1, cars] + self.LABEL_OFFSET + height / 2
+        shown = dict(zip(cars, declutter(x, y, widths, np.full(len(cars), height)).tolist(),
+                         strict=True))
+        for i in cars:
+            if i not in self.labels:
+                self.labels[i] = WorldText(self.batch, 2, font_size=self.LABEL_FONT,
+                                           weight="bold", anchor_x="center")
+        for i, text in self.labels.items():
+            text.set(labels.get(i, ""), float(state[0, i]),
+                     float(state[1, i]) + self.LABEL_OFFSET, zoom, visible=shown.get(i, False))
 
     def draw(self) -> None:
         """Draw the ring, the cars and the labels."""
@@ -281,9 +346,9 @@ class CarsView:
 
     def delete(self) -> None:
         """Free the sprites, labels and ring."""
-        for item in [*self.sprites, *self.labels]:
+        for item in [*self.sprites, *self.labels.values()]:
             item.delete()
-        self.sprites, self.labels = [], []
+        self.sprites, self.labels = [], {}
         if self._ring is not None:
             self._ring.delete()
             self._ring = None
@@ -293,7 +358,8 @@ class DebugView:
     """The debug overlay: walls as thin lines, all checkpoints as small dots with the next
     one of the selected car bigger (with the 120 px circle in which it counts), the selected
     car's crash disc and its 5 rays from its centre to their hit points (ray end * reading)
-    with a dot at each hit. The rays of other cars are not drawn."""
+    with a dot at each hit and its reading beyond it (``tip_labels``), the speed input below
+    the car (``speed_label``). The rays of other cars are not drawn."""
 
     WALL_THICKNESS = 3.0
     RAY_THICKNESS = 3.0
@@ -331,13 +397,16 @@ class DebugView:
         self._moving = DynamicMesh(moving, self.batch, MeshGroup(program, order=1))
         self._frame = self._shapes.copy()
         self._moving.set(self._frame + 1e9)
+        texts = [WorldText(self.batch, 2, font_size=9, weight="bold") for _ in range(n_rays + 1)]
+        self.tip_labels, self.speed_label = texts[:-1], texts[-1]
 
-    def update(self, world: World, car: int) -> None:
-        """Follow car ``car`` of ``world``: its rays (``world.observe()[car, :5]``) and its
-        next checkpoint (``world.next_checkpoint[car]``)."""
+    def update(self, world: World, car: int, *, zoom: float = 1.0) -> None:
+        """Follow car ``car`` of ``world``: its rays and readings (``world.observe()[car]``),
+        its next checkpoint; ``zoom`` (window px per world px) keeps the text clear of both."""
         x, y = float(world.x[car]), float(world.y[car])
         a = math.radians(float(world.angle[car]))
-        readings = np.asarray(world.observe()[car, : len(RAY_ENDS)], dtype=float)
+        obs = world.observe()[car]
+        readings = np.asarray(obs[: len(RAY_ENDS)], dtype=float)
         forward = np.array([math.cos(a), math.sin(a)])
         left = np.array([-math.sin(a), math.cos(a)])
         centre = np.array([x, y])
@@ -352,14 +421,29 @@ class DebugView:
         frame[p["rays"]] = segments_as_lines(starts, hits, self.RAY_THICKNESS)
         frame[p["hits"]] = discs(hits, self.HIT_RADIUS, 12)
         self._moving.set(frame)
+        # Each reading beyond its dot, on the side away from the car, at least 56 window px
+        # from the car (short rays fan their text out); the speed behind, where no ray is.
+        out = np.vstack([unit(hits - centre), -forward])
+        reach = np.append(np.hypot(*(hits - centre).T) + self.HIT_RADIUS + 3 / zoom,
+                          CarsView.RING_RADIUS + 3 / zoom)
+        at = centre + out * np.maximum(reach, [56 / zoom] * len(readings) + [0])[:, None]
+        values = [f"{v:.2f}" for v in readings] + [f"speed {float(obs[-1]):.2f}"]
+        side = np.digitize(out, [-0.4, 0.4])  # 0, 1, 2: the text's side towards the car
+        for text, value, (lx, ly), (sx, sy) in zip([*self.tip_labels, self.speed_label], values,
+                                                  at.tolist(), side.tolist(), strict=True):
+            text.set(value, lx, ly, zoom, (("right", "center", "left")[sx],
+                                           ("top", "center", "bottom")[sy]))
 
     def draw(self) -> None:
         """Draw the overlay."""
         self.batch.draw()
 
     def delete(self) -> None:
-        """Free the vertex lists (the view draws nothing afterwards)."""
+        """Free the vertex lists and labels (the view draws nothing afterwards)."""
         if self._static is not None:
             self._static.delete()
             self._moving.delete()
+            for text in (*self.tip_labels, self.speed_label):
+                text.delete()
             self._static = self._moving = None
+

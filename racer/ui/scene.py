@@ -1,0 +1,58 @@
+"""The race as the window draws it in world px: the track, the cars with their rank labels
+and the debug view of the selected car, rebuilt when the world moves to another track."""
+
+from __future__ import annotations
+
+from racer.ui.render import CarsView, DebugView, TrackView
+from racer.world import World, rank
+
+LABELLED_LEADERS = 3
+"""Cars labelled with their rank besides the selected one."""
+
+
+def rank_labels(world: World, selected: int) -> dict[int, str]:
+    """Car -> its rank number ("1" the leader), the selected car first, then the leaders:
+    the order in which CarsView keeps labels that would overlap."""
+    order = rank(world.score, world.next_checkpoint_distance)
+    place = {int(car): i + 1 for i, car in enumerate(order)}
+    labels = {selected: str(place[selected])}
+    for car in order[:LABELLED_LEADERS]:
+        labels.setdefault(int(car), str(place[int(car)]))
+    return labels
+
+
+class RaceScene:
+    def __init__(self) -> None:
+        self._track = None
+        self.track_view = self.cars_view = self.debug_view = None
+
+    def sync(self, world: World) -> bool:
+        """Rebuild the views if the world races another track (or another number of cars);
+        True when it did."""
+        if (self._track is world.track and self.cars_view is not None
+                and len(self.cars_view.sprites) == world.n_cars):
+            return False
+        self.delete()
+        self.track_view = TrackView(world.track)
+        self.cars_view = CarsView(world.n_cars)
+        self.debug_view = DebugView(world.track)
+        self._track = world.track
+        return True
+
+    def draw(self, world: World, selected: int, labels: bool, debug: bool,
+             zoom: float) -> None:
+        self.sync(world)
+        self.track_view.draw()
+        self.cars_view.update(world.x, world.y, world.angle, world.alive, selected,
+                              rank_labels(world, selected) if labels else None, zoom=zoom)
+        self.cars_view.draw()
+        if debug:
+            self.debug_view.update(world, selected, zoom=zoom)
+            self.debug_view.draw()
+
+    def delete(self) -> None:
+        for view in (self.track_view, self.cars_view, self.debug_view):
+            if view is not None:
+                view.delete()
+        self.track_view = self.cars_view = self.debug_view = None
+        self._track = None

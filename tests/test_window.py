@@ -1,0 +1,257 @@
+"""The window as a viewer uses it, race after race (pyglet's headless mode, real key and
+mouse events through the window's queue): every brain keeps driving after its first race,
+Esc keeps a training run, the track keys, Drive yourself's crash, the pacing, the HUD."""
+
+import json
+
+import numpy as np
+import pyglet
+import pytest
+
+pyglet.options["headless"] = True
+
+from pyglet.window import key  # noqa: E402
+
+from racer.agents import registry  # noqa: E402
+from racer.cli import main  # noqa: E402
+from racer.ui.app import SPEEDS, App, AppOptions  # noqa: E402
+
+
+def make_app(tmp_path, width=480, height=320, **options) -> App:
+    return App(AppOptions(runs=tmp_path / "runs", width=width, height=height, **options),
+               visible=False)
+
+
+def press(window: App, symbol: int) -> None:
+    window.dispatch_event("on_key_press", symbol, 0)
+    window.dispatch_event("on_key_release", symbol, 0)
+    window.dispatch_events()
+
+
+def at_max(window: App) -> None:
+    window.training_view = True  # no track drawing: the races go faster
+    window.speed_index = len(SPEEDS) - 1
+
+
+def races(window: App, n: int) -> list[dict]:
+    while len(window.session.races) < n:
+        window.run_frames(frames=10)
+    return window.session.races
+
+
+def trained_run(tmp_path):
+    run = tmp_path / "runs" / "a"
+    assert main(["train", "--generations", "2", "--out", str(run), "--quiet"]) == 0
+    return run
+
+
+def test_the_pursuit_driver_drives_every_race_not_only_the_first(tmp_path):
+    window = make_app(tmp_path, brain="pursuit")
+    at_max(window)
+    first, *later = races(window, 3)[:3]
+    assert first["max"] >= 20
+    assert all(r["max"] > first["max"] / 2 for r in later), window.session.races
+    assert len({r["track_seed"] for r in window.session.races[:3]}) == 3  # three tracks
+    window.close()
+
+
+@pytest.mark.parametrize("brain", ["ea", "td3", "human", "watch"])
+def test_every_brain_races_on_after_its_first_race(tmp_path, brain):
+    if brain == "watch":
+        trained_run(tmp_path)
+    window = make_app(tmp_path, brain=brain)
+    at_max(window)
+    done = races(window, 2)
+    assert done[1]["track_seed"] != done[0]["track_seed"]
+    assert window.session.world.tick < window.session.world.max_ticks
+    window.close()
+
+
+def test_esc_keeps_a_training_run_saves_it_and_picking_it_again_resumes(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    at_max(window)
+    while len(window.session.history) < 2:
+        window.run_frames(frames=10)
+    session, generations = window.session, len(window.session.history)
+    press(window, key.ESCAPE)
+    assert window.page == "menu" and "ea" in window.kept
+    assert (window.run_dir / "model.npz").is_file()  # saved on the way out
+    assert (window.run_dir / "history.csv").read_text().count("\n") == 1 + generations
+    assert "pick it again to resume" in window.menu.message
+    number = [k.name for k in registry.BRAINS].index("ea")
+    press(window, key._1 + number)
+    assert window.page == "race" and window.session is session
+    assert len(window.session.history) == generations and "resumed" in window.message
+    window.close()
+
+
+def test_closing_the_window_saves_the_runs_it_kept(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    at_max(window)
+    while not len(window.session.history):
+        window.run_frames(frames=10)
+    window.dispatch_event("on_close")
+    window.dispatch_events()
+    saved = list((tmp_path / "runs").glob("window-ea-*/model.npz"))
+    assert len(saved) == 1
+
+
+def test_r_races_the_same_track_again_and_t_a_new_one(tmp_path):
+    window = make_app(tmp_path, brain="pursuit")
+    window.run_frames(frames=30)
+    track = window.session.world.track
+    press(window, key.R)
+    assert window.session.world.track is track and window.session.world.tick == 1
+    assert "the same track again" in window.message
+    press(window, key.T)
+    assert window.session.world.track.seed != track.seed
+    window.close()
+
+
+def test_g_then_a_seed_and_enter_races_that_track_and_the_hud_shows_it(tmp_path):
+    window = make_app(tmp_path, brain="pursuit")
+    window.run_frames(frames=3)
+    press(window, key.G)
+    for digit in "1234":
+        press(window, key._0 + int(digit))
+    assert "1234_" in window.message
+    press(window, key.ENTER)
+    assert window.typing is None and window.session.world.track.seed == 1234
+    assert "track seed 1234" in window.status_lines()
+    press(window, key.G)
+    press(window, key._5)
+    press(window, key.ESCAPE)  # cancels; the race stays
+    assert window.page == "race" and window.session.world.track.seed == 1234
+    window.close()
+
+
+def test_drive_yourself_says_a_crash_and_waits_for_a_key(tmp_path):
+    window = make_app(tmp_path, brain="human")
+    window.speed_index = SPEEDS.index(4)
+    window.dispatch_event("on_key_press", key.UP, 0)
+    window.dispatch_event("on_key_press", key.LEFT, 0)
+    while not window.waiting:
+        window.run_frames(frames=10)
+        assert window.session.world.tick < 1200
+    assert window.waiting == "crashed" and "crashed after" in window.message
+    ticks = window.ticks_run
+    window.run_frames(frames=20)
+    assert window.ticks_run == ticks and not window.session.world.alive[0]  # it waits
+    press(window, key.SPACE)
+    window.run_frames(frames=5)
+    assert not window.waiting and window.session.world.alive[0]  # the next race is on
+    window.close()
+
+
+def test_a_car_selected_while_paused_brings_the_camera(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    window.run_frames(frames=90)
+    press(window, key.P)
+    world = window.session.world
+    target = int(np.argmax(np.hypot(world.x - window.camera.x, world.y - window.camera.y)))
+    for _ in range((target - window.selected) % world.n_cars):
+        press(window, key.RIGHT)
+    assert window.selected == target
+    before = np.hypot(world.x[target] - window.camera.x, world.y[target] - window.camera.y)
+    window.run_frames(frames=60)
+    after = np.hypot(world.x[target] - window.camera.x, world.y[target] - window.camera.y)
+    assert before > 50 and after < before / 10
+    window.close()
+
+
+def test_an_idle_picker_is_not_redrawn(tmp_path):
+    window = make_app(tmp_path)
+    drawn = []
+    window.push_handlers(on_draw=lambda: drawn.append(1))
+
+    def frame() -> None:  # as pyglet.app.run does it, 60 times a second
+        window.draw(1 / 60)
+        window.dispatch_events()
+
+    for _ in range(5):  # the first frame, and the window's own events at its opening
+        frame()
+    first = len(drawn)
+    for _ in range(60):
+        frame()
+    assert first >= 1 and len(drawn) == first  # nothing changed: nothing drawn
+    press(window, key.DOWN)
+    frame()
+    assert len(drawn) == first + 1
+    window.close()
+
+
+def test_the_training_view_says_what_it_is_and_how_to_leave(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    press(window, key.N)
+    window.run_frames(frames=2)
+    assert "TRAINING VIEW" in window.hud.label.text and "N shows it again" in window.hud.label.text
+    window.close()
+
+
+def test_the_hud_says_checkpoints_in_words_and_marks_a_crashed_car(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    window.run_frames(frames=3)
+    assert any("1 checkpoint on this track" in line for line in window.status_lines())
+    while window.session.world.alive.all():
+        window.run_frames(frames=5)
+    press(window, key.P)
+    window.selected = int(np.flatnonzero(~window.session.world.alive)[0])
+    window.follow_leader = False
+    assert any("CRASHED" in line for line in window.status_lines())
+    window.close()
+
+
+def chart_after_a_generation(tmp_path, width: int, height: int):
+    window = make_app(tmp_path, brain="ea", width=width, height=height)
+    at_max(window)
+    while not len(window.session.history):
+        window.run_frames(frames=10)
+    window.run_frames(frames=1)
+    return window
+
+
+def test_the_chart_has_numbers_after_one_generation(tmp_path):
+    window = chart_after_a_generation(tmp_path, 1280, 720)
+    done = len(window.session.history)
+    assert [t.text for t in window.chart.x_ticks] == [str(i) for i in range(1, done + 1)]
+    assert len(window.chart.y_ticks) >= 2 and any("max" in t.text for t in window.chart.legend)
+    window.close()
+
+
+def test_the_chart_is_laid_out_from_the_window_size_each_frame(tmp_path):
+    """(A headless window cannot be resized: two sizes side by side instead.)"""
+    big = chart_after_a_generation(tmp_path, 1280, 720)
+    small = chart_after_a_generation(tmp_path, 800, 600)
+    for window in (big, small):
+        right = window.chart.x_axis.x2
+        assert window.width * 0.6 < right < window.width
+    assert small.chart.x_axis.x2 < big.chart.x_axis.x2
+    big.close()
+    small.close()
+
+
+def test_the_speed_line_shows_the_real_time_factor_beside_the_one_asked(tmp_path):
+    window = make_app(tmp_path, brain="ea")
+    window.speed_index = SPEEDS.index(16)
+    window.run_frames(frames=70)
+    line = next(line for line in window.status_lines() if line.startswith("speed"))
+    assert line.startswith("speed 16x (real ") and "fps" in line
+    window.close()
+
+
+def test_the_leaderboard_ranks_the_cars_with_the_leader_first(tmp_path):
+    window = make_app(tmp_path, brain="ea", width=1280, height=720)
+    window.run_frames(frames=200)
+    rows = window._standings()
+    assert rows[0]["rank"] == 1 and rows[0]["car"] == window.session.world.leader
+    assert [r["rank"] for r in rows[:8]] == list(range(1, 9))
+    window.close()
+
+
+def test_play_headless_json_reports_the_races_it_ran(capsys):
+    assert main(["play", "--headless", "--brain", "pursuit", "--ticks", "2500",
+                 "--speed", "max", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert len(result["races"]) == 2
+    for race in result["races"]:
+        assert set(race) == {"track_seed", "max", "mean"} and race["max"] >= 20
