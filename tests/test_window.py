@@ -255,3 +255,48 @@ def test_play_headless_json_reports_the_races_it_ran(capsys):
     assert len(result["races"]) == 2
     for race in result["races"]:
         assert set(race) == {"track_seed", "max", "mean"} and race["max"] >= 20
+
+
+def test_settings_chosen_in_the_picker_build_the_run_and_go_into_its_config(tmp_path):
+    from racer.config import load_config
+
+    window = make_app(tmp_path, width=1280, height=720)
+    window.draw(1 / 60)
+    assert window.menu.kinds[window.menu.selected].name == "ea"
+    press(window, key.TAB)  # into the settings panel; the first row: population
+    press(window, key.RIGHT)  # one step up: 40 -> 50 networks
+    press(window, key.ENTER)
+    assert window.page == "race" and window.session.brain.n_cars == 50
+    at_max(window)
+    while not len(window.session.history):
+        window.run_frames(frames=10)
+    press(window, key.S)
+    assert load_config(window.run_dir / "config.toml").evolution.population == 50
+    window.close()
+
+
+def test_watch_lists_the_runs_found_and_names_the_model_it_drives(tmp_path):
+    older = trained_run(tmp_path)
+    newer = tmp_path / "runs" / "b"
+    assert main(["train", "--generations", "1", "--out", str(newer), "--quiet"]) == 0
+    window = make_app(tmp_path, width=1280, height=720)
+    number = [k.name for k in registry.BRAINS].index("watch")
+    window.menu.selected = number
+    window.menu.refresh_runs()
+    assert [r.path for r in window.menu.runs] == [newer, older]  # newest first
+    press(window, key.TAB)
+    press(window, key.DOWN)  # the older run
+    press(window, key.ENTER)
+    assert window.page == "race" and window.model.parent == older
+    assert f"model {window.model}" in window.status_lines()
+    window.close()
+
+
+def test_the_hud_text_grows_with_the_window(tmp_path):
+    sizes = []
+    for width, height in ((800, 600), (1920, 1080)):
+        window = make_app(tmp_path, brain="ea", width=width, height=height)
+        window.run_frames(frames=2)
+        sizes.append(window.hud.label.font_size)
+        window.close()
+    assert sizes[1] > 1.5 * sizes[0]
