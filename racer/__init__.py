@@ -16,9 +16,9 @@ PROGRESS_ENV_ID = "racer/RaceProgress-v0"
 REWARD_THRESHOLDS = {ENV_ID: 117.6, PROGRESS_ENV_ID: 1145.2}
 """Laps like the reference driver: the pursuit driver's mean return through the env on the
 30 eval tracks (seeds 0..29; 117.6 checkpoints is ``racer eval --agent pursuit``'s mean, 2.58
-laps, no crash; the spawn's checkpoint counts first). On 200 tracks of the training set it averages 119.9 and 1155.7: a policy
-that meets a threshold drives as well as the reference. docs/env_thresholds.py measures
-them."""
+laps, no crash; the spawn's checkpoint counts first). On 200 tracks of the training set it
+averages 119.9 and 1155.7: a policy that meets a threshold drives as well as the reference.
+docs/env_thresholds.py measures them."""
 
 
 def _register_envs() -> None:

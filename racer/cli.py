@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from racer import __version__
+    from racer import __version__, race_cli
     from racer.agents import registry
 
     parser = argparse.ArgumentParser(
@@ -114,6 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--track", metavar="FILE", help="one track JSON or gates CSV instead")
     evaluate.add_argument("--json", action="store_true", help="print one JSON object")
     evaluate.set_defaults(run=_eval)
+
+    race_cli.add_parser(sub)
 
     plot = sub.add_parser("plot", help="redraw a run's history.png",
                           description="Redraw RUN_DIR/history.png from its history.csv.")

@@ -62,3 +62,9 @@ def no_warnings() -> Iterator[None]:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         yield
+
+
+@pytest.fixture(autouse=True)
+def racer_home(tmp_path_factory, monkeypatch) -> None:
+    """Ghosts and other per-user files go to a temporary home, never the real ~/.racer."""
+    monkeypatch.setenv("RACER_HOME", str(tmp_path_factory.mktemp("racer-home")))

@@ -157,7 +157,7 @@ def test_t_changes_the_track(app):
     picture = pixels(app)
     press(app, key.T)
     assert app.session.world.track is not before
-    assert app.session.world.tick <= 1  # the round started over
+    assert app.session.world.tick == 0  # the round started over
     assert not np.array_equal(pixels(app), picture)
 
 

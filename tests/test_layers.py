@@ -20,13 +20,13 @@ LAYERS = {
     "racer.car": 2,
     "racer.track": 3,
     "racer.world": 4, "racer.reward": 4,
-    "racer.laps": 5,
+    "racer.laps": 5, "racer.ghost": 5,
     "racer.config": 5,
     "racer.agents": 6,
     "racer.training": 7,
     "racer.ui": 8,
     "racer.env": 9, "racer.bench": 9,
-    "racer.cli": 10, "racer.__main__": 11,
+    "racer.cli": 10, "racer.race_cli": 9, "racer.__main__": 11,
 }
 """Each module's layer (by its longest listed prefix): a module imports only from its own
 layer or below, and within its own layer only from its own package."""
@@ -111,7 +111,8 @@ def test_no_file_is_over_450_lines():
 
 ALSO_MEANT = {("racer.env", "human"): "gymnasium's render mode",
               ("racer.cli", "td3"): "the name of a benchmark (racer bench td3)",
-              ("racer.ui.settings", "td3"): "the config table [td3] of a setting"}
+              ("racer.ui.settings", "td3"): "the config table [td3] of a setting",
+              ("racer.agents.lineup", "pursuit"): "the pursuit driver's name in a race"}
 """Where a brain's name is spelled for something else, and what."""
 
 

@@ -101,7 +101,7 @@ def test_r_races_the_same_track_again_and_t_a_new_one(tmp_path):
     window.run_frames(frames=30)
     track = window.session.world.track
     press(window, key.R)
-    assert window.session.world.track is track and window.session.world.tick == 1
+    assert window.session.world.track is track and window.session.world.tick == 0
     assert "the same track again" in window.message
     press(window, key.T)
     assert window.session.world.track.seed != track.seed
@@ -300,3 +300,58 @@ def test_the_hud_text_grows_with_the_window(tmp_path):
         sizes.append(window.hud.label.font_size)
         window.close()
     assert sizes[1] > 1.5 * sizes[0]
+
+
+def race_window(tmp_path, models=(), human=False, laps=1):
+    from racer.ui.app import RaceSetup
+
+    race = next(k.name for k in registry.BRAINS if k.races)
+    return make_app(tmp_path, brain=race, width=1280, height=720,
+                    race=RaceSetup(tuple(map(str, models)), True, human, laps))
+
+
+def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_path):
+    run = trained_run(tmp_path)
+    window = race_window(tmp_path, [run], human=True)
+    assert window.session.brain.names == ["a", "pursuit", "you"]
+    assert window.overlay.visible == "countdown" and "3" in window.overlay.text
+    window.run_frames(frames=70)
+    assert window.ticks_run == 0 and "2" in window.overlay.text  # no one moves before GO
+    window.run_frames(frames=120)
+    assert window.ticks_run > 0 and window.overlay.visible == ""
+    names = {r["name"] for r in window._standings()}
+    assert names == {"a", "pursuit", "you"}
+    window.speed_index = len(SPEEDS) - 1
+    while not window.waiting:
+        window.run_frames(frames=10)
+    assert window.waiting == "finished" and window.overlay.visible == "results"
+    assert "Race over" in window.overlay.text and "pursuit" in window.overlay.text
+    lines = window.overlay.text.splitlines()
+    assert lines[3].split()[:2] == ["1", "pursuit"]  # it lapped first
+    track = window.session.world.track
+    press(window, key.R)  # again on this track, after a countdown
+    assert window.session.world.track is track and window.overlay.visible == "countdown"
+    window.close()
+
+
+def test_racer_race_opens_the_window_only_where_there_is_a_display(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["race", "--pursuit"]) == 2
+    assert "needs a display" in capsys.readouterr().err
+
+
+def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
+    from racer.ghost import Ghost
+
+    window = make_app(tmp_path, brain="human")
+    track = window.session.world.track
+    poses = np.column_stack([np.linspace(track.spawn[0], track.spawn[0] + 300, 50),
+                             np.full(50, track.spawn[1]), np.zeros(50)])
+    Ghost(poses, 50 / 40).save(track)
+    press(window, key.R)  # the same track again: the ghost is there now
+    window.run_frames(frames=30)  # 20 ticks
+    sprite = window.scene.ghost_view.sprites[0]
+    assert (sprite.x, sprite.y) == pytest.approx(tuple(poses[19, :2]))
+    assert sprite.opacity < 255 or sprite.color[3] < 255  # translucent
+    window.close()

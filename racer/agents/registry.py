@@ -33,6 +33,12 @@ class Inputs:
     """A run directory or model file to drive with."""
     final: bool = False
     """A run directory's latest model rather than its best by validation."""
+    models: tuple[str | os.PathLike[str], ...] = ()
+    """A race's saved models, one car each (racer race MODEL ...)."""
+    pursuit: bool = True
+    """A race has the pursuit driver too."""
+    human: bool = True
+    """A race has you too (the arrow keys)."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,8 @@ class BrainKind:
     """It drives with the window's arrow keys (the key map leaves them to it)."""
     watches: bool = False
     """It drives with a saved model (``racer play --load PATH``)."""
+    races: bool = False
+    """A race of several drivers, one car each, over laps (``racer race``)."""
 
     @property
     def endings(self) -> tuple[str, ...]:
@@ -117,6 +125,19 @@ def _saved(config: Config, seed: int, inputs: Inputs) -> Brain:
     return load_brain(inputs.model, final=inputs.final)
 
 
+def _race(config: Config, seed: int, inputs: Inputs) -> Brain:
+    return lineup(inputs.models, inputs.pursuit, inputs.read_keys if inputs.human else None)
+
+
+def lineup(models, pursuit: bool = False, read_keys=None) -> Brain:
+    """A race's Lineup: the saved models (each loaded as racer eval does), the pursuit
+    driver, you (``read_keys``)."""
+    from racer.agents.lineup import Lineup, entrants, model_name
+
+    return Lineup(entrants([(model_name(m), load_brain(m)) for m in models], pursuit,
+                           read_keys))
+
+
 def _network_driver(path: Path, n_cars: int) -> Brain:
     from racer.agents.models import load_network
     from racer.agents.network import NetworkBrain
@@ -146,6 +167,9 @@ BRAINS: list[BrainKind] = [
     BrainKind("ddpg", "DDPG", "TD3's simpler parent: one critic, no smoothing, no delay",
               _td3(ddpg=True), trains=True, unit="episode", cars=("td3", "cars"),
               model_file=TORCH_FILE, load_model=_actor_driver),
+    BrainKind("lineup", "Race what you trained",
+              "your newest saved models, the pursuit driver and you: one car each, 3 laps",
+              _race, keyboard=True, races=True),
     BrainKind("watch", "Watch a saved model",
               "a run from runs/ (pick it in the list), or play --load PATH", _saved,
               watches=True),

@@ -81,6 +81,17 @@ class Session:
         self._next_track = track
         self._obs = None
 
+    @property
+    def begun(self) -> bool:
+        """Whether the current round has begun (its world reset on its track)."""
+        return self._obs is not None
+
+    def begin(self) -> None:
+        """Begin the current round now, if it has not begun (the window, after restart(),
+        so that it shows the new track at once)."""
+        if self._obs is None:
+            self._begin()
+
     def tick(self) -> dict | None:
         """One tick of the current generation (starting it, or its next round, when
         needed). Returns the history row when this tick ended the generation, else None."""

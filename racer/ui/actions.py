@@ -79,9 +79,12 @@ class RaceActions:
     def race_on(self, track, message: str) -> None:
         """Start the current round over on ``track``, at once (the views follow)."""
         self.waiting = ""
+        self.overlay.hide()
         self.session.restart(track)
-        self._tick()  # the new round begins now, so the views follow at once
+        self.session.begin()
+        self.race_begins()
         self.camera.jump(self.session.world.x[0], self.session.world.y[0])
+        self.start_countdown()
         self.say(message)
 
     def retry_track(self) -> None:

@@ -13,9 +13,10 @@ does it).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -26,10 +27,11 @@ from pyglet.window import key, mouse
 from racer.agents import registry
 from racer.config import Config
 from racer.errors import RacerError
+from racer.ghost import GhostRecorder
 from racer.laps import LapTimes, standings
-from racer.track import Track
 from racer.training import Session
 from racer.training.history import WINDOW
+from racer.training.race import RaceRecord, results_table, time_limit
 from racer.training.rundir import newest_run
 from racer.ui.actions import RaceActions
 from racer.ui.camera import Camera
@@ -39,48 +41,23 @@ from racer.ui.hud import Hud, race_status
 from racer.ui.keys import KEYMAP, help_text, keys_markdown
 from racer.ui.leaderboard import Leaderboard
 from racer.ui.menu import Menu, Pick
+from racer.ui.options import AppOptions, KeptRun, RaceSetup
 from racer.ui.overlay import Overlay, ui_scale
 from racer.ui.pace import SPEEDS, TICK, Pacer, speed_text
 from racer.ui.render import ASSETS, load_image
 from racer.ui.scene import RaceScene
 
-__all__ = ["App", "AppOptions", "KEYMAP", "SPEEDS", "help_text", "keys_markdown"]
+__all__ = ["App", "AppOptions", "KEYMAP", "RaceSetup", "SPEEDS", "help_text", "keys_markdown"]
 
 DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
 """In "Drive yourself" the arrows drive the car instead."""
 LEADERBOARD_ROWS = 8
+COUNTDOWN = 3.0
+"""Seconds of "3, 2, 1" before a race of several drivers starts."""
+RACE_MODELS = 3
+"""A race from the picker: the newest saved models it lines up, besides pursuit and you."""
 CHART_ROWS = MAX_POINTS + WINDOW
 """The newest history rows the chart needs (its 10-point averages look back)."""
-
-
-@dataclass
-class AppOptions:
-    brain: str | None = None
-    """A brain of the registry to start at once; None: the picker."""
-    load: str | None = None
-    """The model of "watch": a run directory, model.npz or an original-game save."""
-    final: bool = False
-    """Watch a run directory's latest model, not its best by validation."""
-    config: Config = field(default_factory=Config)
-    """The settings every brain is built from (racer play --config), its seed run.seed."""
-    speed: float | str = 1
-    track: Track | None = None
-    """Race this track every generation instead of seeded ones."""
-    runs: Path = Path("runs")
-    width: int = 1280
-    height: int = 720
-
-
-@dataclass
-class KeptRun:
-    """A race left for the picker, to resume where it was."""
-
-    kind: registry.BrainKind
-    run_config: Config
-    session: Session
-    run_dir: Path | None
-    model: Path | None
-    lap_times: LapTimes
 
 
 class App(RaceActions, pyglet.window.Window):
@@ -97,7 +74,8 @@ class App(RaceActions, pyglet.window.Window):
         self.push_handlers(self.keys)
         self.menu = Menu(registry.BRAINS, options.config, options.runs)
         self.hud, self.chart, self.leaderboard = Hud(), LiveChart(), Leaderboard()
-        self.overlay, self.camera, self.scene, self.pacer = Overlay(), Camera(), RaceScene(), Pacer()
+        self.overlay, self.camera, self.scene = Overlay(), Camera(), RaceScene()
+        self.pacer = Pacer()
         self.page = "menu"
         self.kind: registry.BrainKind | None = None
         self.session: Session | None = None
@@ -118,6 +96,10 @@ class App(RaceActions, pyglet.window.Window):
         self.model: Path | None = None
         """The saved model the race drives, shown on screen."""
         self.lap_times = LapTimes()
+        self.ghost: GhostRecorder | None = None
+        self.record: RaceRecord | None = None
+        """A race of several drivers: who finished, when (None for other brains)."""
+        self.countdown = 0.0
         self._dirty = True
         self._rng = np.random.default_rng(options.config.run.seed)
         if options.brain is not None:
@@ -143,12 +125,19 @@ class App(RaceActions, pyglet.window.Window):
             config = config.with_overrides(section, **values)
         config = config.with_overrides("run", brain=kind.name)
         model = pick.model or self.options.load or newest_run(self.options.runs)
+        inputs = registry.Inputs(read_keys=self._read_driving_keys, model=model,
+                                 final=self.options.final)
+        setup = self.options.race or RaceSetup(tuple(str(r.path) for r in
+                                                     self.menu.runs[:RACE_MODELS]))
+        if kind.races:
+            config = config.with_overrides("run", max_ticks=time_limit(setup.laps))
+            inputs = replace(inputs, models=setup.models, pursuit=setup.pursuit,
+                             human=setup.human)
         try:
             config.check()
             shown = registry.model_path(model, self.options.final) if kind.watches and model \
                 else None
-            brain = kind.build(config, config.run.seed, registry.Inputs(
-                read_keys=self._read_driving_keys, model=model, final=self.options.final))
+            brain = kind.build(config, config.run.seed, inputs)
         except RacerError as error:
             self.menu.message = str(error)
             self.page = "menu"
@@ -157,6 +146,11 @@ class App(RaceActions, pyglet.window.Window):
                           max_ticks=config.run.max_ticks)
         self._race(kind, config, session, LapTimes())
         self.run_dir, self.model = None, shown
+        if kind.races:
+            self.record = RaceRecord(brain.names, setup.laps)
+            self.lap_times = self.record.lap_times
+            self.record.start(session.world)
+            self.start_countdown()
         if shown is not None:
             self.say(f"watching {shown}", seconds=6.0)
 
@@ -165,6 +159,13 @@ class App(RaceActions, pyglet.window.Window):
         self.page = "race"
         self.selected, self.follow_leader, self.ticks_run = 0, True, 0
         self.paused, self.waiting, self.typing = False, "", None
+        self.record, self.countdown = None, 0.0
+        car = getattr(session.brain, "keyboard_car", 0) if kind.keyboard else None
+        self.ghost = GhostRecorder(car) if car is not None else None
+        """Records your laps and replays your best as a ghost (None: you do not drive)."""
+        if not session.begun:  # (a kept run goes on in its round, its lap clocks kept)
+            session.begin()
+            self.race_begins()
         self.overlay.hide()
         self.pacer.reset()
         self.scene.sync(session.world)
@@ -210,8 +211,10 @@ class App(RaceActions, pyglet.window.Window):
         """One frame: the ticks due (none while paused or waiting), then the camera."""
         if self.page != "race":
             return
+        if self.countdown > 0 and not self.paused:
+            self._count_down(dt)
         self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
-                         paused=self.paused or bool(self.waiting))
+                         paused=self.paused or bool(self.waiting) or self.countdown > 0)
         world = self.session.world
         if self.follow_leader:
             self.selected = world.leader
@@ -221,13 +224,23 @@ class App(RaceActions, pyglet.window.Window):
     def _tick(self) -> None:
         if self.waiting:
             return
+        if not self.session.begun:
+            self.session.begin()
+            self.race_begins()
         races = len(self.session.races)
         self.session.tick()
         self.ticks_run += 1
         world = self.session.world
-        if world.tick == 1:
-            self.lap_times.start(world)
-        self.lap_times.update(world)
+        (self.record or self.lap_times).update(world)
+        if self.ghost is not None:
+            if self.ghost.update(world):
+                self.say(f"a new best lap: {self.ghost.ghost.lap_s:.2f} s, your ghost now")
+        if self.record is not None and self.record.over(world):
+            self.waiting = "finished"
+            self.overlay.show_text("results", "Race over\n\n" + results_table(
+                self.record.results(world)) + "\n\nR: again on this track   any key: a "
+                "new track   Esc: the picker")
+            return
         if len(self.session.races) > races and self.kind.keyboard and not world.alive.all():
             self.waiting = "crashed"
             self.say(f"crashed after {self.session.races[-1]['max']} checkpoints: any key for "
@@ -261,7 +274,9 @@ class App(RaceActions, pyglet.window.Window):
         world = self.session.world
         if not self.training_view:
             self.view = self.camera.view(width, height)
-            self.scene.draw(world, self.selected, self.labels, self.debug, self.camera.zoom)
+            ghost = self.ghost.pose(world) if self.ghost is not None else None
+            self.scene.draw(world, self.selected, self.labels, self.debug, self.camera.zoom,
+                            ghost)
         self.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
@@ -276,17 +291,39 @@ class App(RaceActions, pyglet.window.Window):
                                 *self._best_laps())
         self.leaderboard.draw()
         chart_w, chart_h = 320 * scale, 160 * scale
-        self.chart.update(self.session.history.tail(CHART_ROWS), self.kind.unit, width - chart_w - 8,
-                          8 + 40 * scale, chart_w, chart_h, scale)
+        self.chart.update(self.session.history.tail(CHART_ROWS), self.kind.unit,
+                          width - chart_w - 8, 8 + 40 * scale, chart_w, chart_h, scale)
         self.chart.draw()
         self.overlay.draw(width, height, scale)
 
     def _standings(self) -> list[dict]:
-        rows = standings(self.session.world, self.lap_times)
-        shown = rows[:LEADERBOARD_ROWS]
-        if all(r["car"] != self.selected for r in shown):
-            shown += [r for r in rows if r["car"] == self.selected]
-        return shown
+        rows = standings(self.session.world, self.lap_times, top=LEADERBOARD_ROWS,
+                         also=self.selected)
+        if self.record is not None:  # a race: the drivers' names
+            for row in rows:
+                row["name"] = self.record.names[row["car"]]
+        return rows
+
+    def race_begins(self) -> None:
+        """A round has begun on a world just reset: the lap clocks start."""
+        world = self.session.world
+        (self.record or self.lap_times).start(world)
+        if self.ghost is not None:
+            self.ghost.start(world)
+
+    def start_countdown(self) -> None:
+        """A race of several drivers starts after "3, 2, 1"."""
+        if self.record is not None:
+            self.countdown = COUNTDOWN
+            self._count_down(0.0)
+
+    def _count_down(self, dt: float) -> None:
+        self.countdown = max(0.0, self.countdown - dt)
+        if self.countdown > 0:
+            self.overlay.show_text("countdown", f"  {math.ceil(self.countdown)}  ")
+        elif self.overlay.visible == "countdown":
+            self.overlay.hide()
+            self.say("GO!", seconds=1.0)
 
     def _best_laps(self) -> tuple[float | None, float | None]:
         race = self.lap_times.race_best
@@ -320,6 +357,9 @@ class App(RaceActions, pyglet.window.Window):
             return self._menu_key(symbol, modifiers)
         if self.typing is not None:
             self.seed_key(symbol)
+            return pyglet.event.EVENT_HANDLED
+        if self.waiting == "finished" and symbol not in (key.ESCAPE, key.F1, key.R):
+            self.new_track()
             return pyglet.event.EVENT_HANDLED
         if self.waiting and symbol not in (key.ESCAPE, key.F1, key.R):
             self.waiting, self.message = "", ""  # the next race begins

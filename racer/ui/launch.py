@@ -44,3 +44,29 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
         return result
     pyglet.app.run(1 / 60)  # App.draw runs each frame's ticks, and skips an idle picker
     return None
+
+
+def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: int) -> None:
+    """Open the window on a race of these drivers (racer race without --headless)."""
+    import pyglet
+
+    from racer.agents import registry
+    from racer.ui.display import display_available
+
+    for model in models:  # a bad model fails here, in one line, before any window opens
+        registry.load_brain(model)
+    if not display_available():
+        raise RacerError("racer race needs a display for its window; --headless races at "
+                         "once and prints the results")
+    from racer.ui.app import App, AppOptions, RaceSetup
+
+    race = next(k.name for k in registry.BRAINS if k.races)
+    options = AppOptions(brain=race, track=track,
+                         race=RaceSetup(tuple(models), pursuit, human, laps))
+    try:
+        app = App(options)
+    except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
+        raise RacerError(f"cannot open a window: {error}; try --headless") from None
+    if app.page != "race":
+        raise RacerError(app.menu.message)
+    pyglet.app.run(1 / 60)

@@ -19,20 +19,38 @@ SELECTED_BAR = (*HIGHLIGHT[:3], 50)
 """The bar behind the selected car's row."""
 COLUMNS = (("#", 4), ("car", 3), ("checkpoints", 11), ("lap", 3), ("gap", 4), ("best lap", 8))
 """Title and width (characters) of each column, right-aligned, two spaces apart."""
-HEADER = "  ".join(f"{title:>{width}}" for title, width in COLUMNS)
+NAME_WIDTH = 12
+"""The most characters of a driver's name shown (a race of named drivers: racer race)."""
+
+
+def header(car_width: int = 3) -> str:
+    """The column titles; ``car_width``: the car column's (wider for drivers' names)."""
+    return "  ".join(f"{title:>{car_width if title == 'car' else width}}"
+                     for title, width in COLUMNS)
+
+
+HEADER = header()
 PAD, SWATCH = 8.0, 10.0
 """Panel margin and the side of the car's colour swatch beside each row, px at scale 1."""
 
 
-def row_text(row: dict) -> str:
-    """One line of the table, its columns under HEADER's: a crashed car marked "x", the
-    gap in checkpoints behind the first row ("-" for it), the lap driven (1 on the first),
-    the best lap in s."""
+def row_text(row: dict, car_width: int = 3) -> str:
+    """One line of the table, its columns under header(car_width)'s: a crashed car marked
+    "x", the car's number (or its driver's ``name``, when the row has one), the gap in
+    checkpoints behind the first row ("-" for it), the lap driven (1 on the first), the best
+    lap in s."""
     best = "-" if row["best_lap"] is None else seconds(row["best_lap"])
     gap = "-" if row["rank"] == 1 else f"+{row['gap']}"
-    cells = (f"{'x' if row['crashed'] else ' '}{row['rank']:>3}", row["car"] + 1,
+    car = row["name"][:car_width] if "name" in row else row["car"] + 1
+    cells = (f"{'x' if row['crashed'] else ' '}{row['rank']:>3}", car,
              row["checkpoints"], row["lap"] + 1, gap, best)  # the lap it drives, from 1
-    return "  ".join(f"{cell:>{width}}" for cell, (_, width) in zip(cells, COLUMNS, strict=True))
+    widths = [car_width if title == "car" else width for title, width in COLUMNS]
+    return "  ".join(f"{cell:>{width}}" for cell, width in zip(cells, widths, strict=True))
+
+
+def car_width(rows: list[dict]) -> int:
+    """The car column's width for these rows: 3, or their longest name's (at most 12)."""
+    return max([3] + [min(len(r["name"]), NAME_WIDTH) for r in rows if "name" in r])
 
 
 def seconds(value: float | None) -> str:
@@ -70,7 +88,8 @@ class Leaderboard:
         """Show ``rows`` (standings' dicts, in order), car ``selected`` highlighted, the
         panel's top-right corner at window px (x_right, y_top), text ``scale`` times its
         size at 1280 x 720. Relays out the text only when it changed."""
-        texts = [HEADER, *map(row_text, rows),
+        width = car_width(rows)
+        texts = [header(width), *(row_text(r, width) for r in rows),
                  f"best lap: race {seconds(race_best)}, run {seconds(run_best)}"]
         crashed = tuple(bool(r["crashed"]) for r in rows)
         cars = [int(r["car"]) for r in rows]

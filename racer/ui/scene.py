@@ -3,9 +3,13 @@ and the debug view of the selected car, rebuilt when the world moves to another 
 
 from __future__ import annotations
 
+import numpy as np
+
 from racer.ui.render import CarsView, DebugView, TrackView
 from racer.world import World, rank
 
+GHOST_ALIVE = np.array([False])
+"""The ghost is drawn as a crashed car is: translucent."""
 LABELLED_LEADERS = 3
 """Cars labelled with their rank besides the selected one."""
 
@@ -24,7 +28,7 @@ def rank_labels(world: World, selected: int) -> dict[int, str]:
 class RaceScene:
     def __init__(self) -> None:
         self._track = None
-        self.track_view = self.cars_view = self.debug_view = None
+        self.track_view = self.cars_view = self.debug_view = self.ghost_view = None
 
     def sync(self, world: World) -> bool:
         """Rebuild the views if the world races another track (or another number of cars);
@@ -40,9 +44,15 @@ class RaceScene:
         return True
 
     def draw(self, world: World, selected: int, labels: bool, debug: bool,
-             zoom: float) -> None:
+             zoom: float, ghost=None) -> None:
+        """``ghost``: your best lap's car, (x, y, angle), drawn translucent; or None."""
         self.sync(world)
         self.track_view.draw()
+        if ghost is not None:
+            if self.ghost_view is None:
+                self.ghost_view = CarsView(1)
+            self.ghost_view.update(ghost[:1], ghost[1:2], ghost[2:3], GHOST_ALIVE)
+            self.ghost_view.draw()
         self.cars_view.update(world.x, world.y, world.angle, world.alive, selected,
                               rank_labels(world, selected) if labels else None, zoom=zoom)
         self.cars_view.draw()
@@ -54,5 +64,7 @@ class RaceScene:
         for view in (self.track_view, self.cars_view, self.debug_view):
             if view is not None:
                 view.delete()
-        self.track_view = self.cars_view = self.debug_view = None
+        if self.ghost_view is not None:
+            self.ghost_view.delete()
+        self.track_view = self.cars_view = self.debug_view = self.ghost_view = None
         self._track = None

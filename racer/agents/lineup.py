@@ -1,0 +1,88 @@
+"""Several drivers on one track, one car each, as one Brain: saved models of every kind,
+the pursuit driver and you (``racer race``, the window's Race mode). Each car keeps the
+dynamics its driver learned with (World takes a CarParams per car). Cars do not collide:
+they pass through one another, as in training."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from racer.agents.base import Brain
+from racer.errors import RacerError
+
+
+@dataclass(frozen=True)
+class Entrant:
+    name: str
+    """What the leaderboard and the results call it: the model's file or run name."""
+    brain: Brain
+    """A brain that drives one car."""
+
+
+class Lineup(Brain):
+    """Entrant i drives car i. A driver that reads the world rather than its sensors (the
+    pursuit driver) answers for every car of the world; its own row is taken."""
+
+    def __init__(self, entrants: list[Entrant]) -> None:
+        if not entrants:
+            raise ValueError("a race needs at least one entrant")
+        self.entrants = list(entrants)
+        self.names = [e.name for e in self.entrants]
+        self.n_cars = len(self.entrants)
+        self.params = [e.brain.params for e in self.entrants]
+
+    @property
+    def keyboard_car(self) -> int | None:
+        """The car you drive (the arrow keys), if you race."""
+        from racer.agents.human import HumanBrain
+
+        return next((i for i, e in enumerate(self.entrants)
+                     if isinstance(e.brain, HumanBrain)), None)
+
+    def start(self, world) -> None:
+        for entrant in self.entrants:
+            entrant.brain.start(world)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        actions = np.empty((self.n_cars, 2), dtype=np.float64)
+        for i, entrant in enumerate(self.entrants):
+            answer = np.asarray(entrant.brain.act(obs[i:i + 1]), dtype=np.float64)
+            actions[i] = answer[i] if len(answer) == self.n_cars > 1 else answer[0]
+        return actions
+
+
+def unique_names(names: list[str]) -> list[str]:
+    """The names, a number added where one repeats: best, best (2), ..."""
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name} ({seen[name]})")
+    return out
+
+
+def model_name(path: str | Path) -> str:
+    """A saved model's name on the leaderboard: a run directory's name, else the file's."""
+    path = Path(path)
+    return path.name if path.is_dir() else path.stem
+
+
+def entrants(models: list[tuple[str, Brain]], pursuit: bool = False,
+             read_keys=None) -> list[Entrant]:
+    """The line-up: the loaded models (name, brain driving one car), then the pursuit
+    driver, then you (``read_keys``: the window's arrow keys); names made unique."""
+    from racer.agents.human import HumanBrain
+    from racer.agents.pursuit import PursuitBrain
+
+    found = list(models)
+    if pursuit:
+        found.append(("pursuit", PursuitBrain(1)))
+    if read_keys is not None:
+        found.append(("you", HumanBrain(read_keys)))
+    if not found:
+        raise RacerError("a race needs at least one driver: MODEL paths, --pursuit or --human")
+    names = unique_names([name for name, _ in found])
+    return [Entrant(name, brain) for name, (_, brain) in zip(names, found, strict=True)]

@@ -1,0 +1,66 @@
+"""`racer race MODEL [MODEL ...] [--pursuit] [--human] [--track FILE | --seed N] [--laps N]`:
+what you trained, the pursuit driver and you, one car each on one track. In the window by
+default (a start countdown, the leaderboard, the finish screen); ``--headless`` races at
+once and prints the results (``--json``: one object, ``results`` per car: position, name,
+checkpoints, laps, best_lap, finish_s, crashed)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from racer.errors import RacerError
+
+
+def add_parser(sub) -> None:
+    race = sub.add_parser("race", help="race saved models, the pursuit driver and you",
+                          description="Saved models of every kind, the pursuit driver and "
+                          "you, one car each on one track, over some laps: in the window, or "
+                          "with --headless at once, printing the results.")
+    race.add_argument("models", nargs="*", metavar="MODEL",
+                      help="run directories, model files of any kind, original-game JSON saves")
+    race.add_argument("--pursuit", action="store_true", help="the scripted driver races too")
+    race.add_argument("--human", action="store_true", help="you race too (arrow keys; the "
+                      "window only)")
+    where = race.add_mutually_exclusive_group()
+    where.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV")
+    where.add_argument("--seed", type=int, default=0, help="the track's seed (default 0)")
+    race.add_argument("--laps", type=int, default=3, help="laps to race (default 3)")
+    race.add_argument("--headless", action="store_true",
+                      help="no window: race at once and print the results")
+    race.add_argument("--json", action="store_true", help="--headless: print one JSON object")
+    race.set_defaults(run=run)
+
+
+def race_track(track_file: str | None, seed: int):
+    from racer.track import Track, generate_track
+
+    if track_file:
+        return Track.from_file(track_file)
+    if not 0 <= seed < 2**31:
+        raise RacerError(f"--seed {seed}: must be a whole number in [0, 2**31)")
+    return generate_track(seed)
+
+
+def run(args: argparse.Namespace) -> int:
+    from racer.agents.registry import lineup
+    from racer.training.race import Race, results_table
+
+    if args.laps < 1:
+        raise RacerError(f"--laps {args.laps}: must be a whole number of at least 1")
+    track = race_track(args.track, args.seed)
+    if not args.headless:
+        from racer.ui.launch import launch_race
+
+        launch_race(models=args.models, pursuit=args.pursuit, human=args.human, track=track,
+                    laps=args.laps)
+        return 0
+    if args.human:
+        raise RacerError("--human drives with the window's arrow keys: leave out --headless")
+    race = Race(lineup(args.models, args.pursuit), track, args.laps)
+    results = race.run()
+    if args.json:
+        print(json.dumps({"track_seed": track.seed, "laps": args.laps, "results": results}))
+    else:
+        print(results_table(results))
+    return 0

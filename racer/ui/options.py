@@ -1,0 +1,55 @@
+"""What the window is started with (racer play's and racer race's options), and what it
+keeps of a run left for the picker."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from racer.agents import registry
+from racer.config import Config
+from racer.laps import LapTimes
+from racer.track import Track
+from racer.training import Session
+
+
+@dataclass
+class AppOptions:
+    brain: str | None = None
+    """A brain of the registry to start at once; None: the picker."""
+    load: str | None = None
+    """The model of "watch": a run directory, model.npz or an original-game save."""
+    final: bool = False
+    """Watch a run directory's latest model, not its best by validation."""
+    config: Config = field(default_factory=Config)
+    """The settings every brain is built from (racer play --config), its seed run.seed."""
+    speed: float | str = 1
+    track: Track | None = None
+    """Race this track every generation instead of seeded ones."""
+    runs: Path = Path("runs")
+    width: int = 1280
+    height: int = 720
+    race: RaceSetup | None = None
+    """A race's line-up (racer race); None: the picker's race (the newest saved models)."""
+
+
+@dataclass(frozen=True)
+class RaceSetup:
+    models: tuple[str, ...] = ()
+    pursuit: bool = True
+    human: bool = True
+    laps: int = 3
+
+
+@dataclass
+class KeptRun:
+    """A race left for the picker, to resume where it was."""
+
+    kind: registry.BrainKind
+    run_config: Config
+    session: Session
+    run_dir: Path | None
+    model: Path | None
+    lap_times: LapTimes
+
+
