@@ -355,3 +355,52 @@ def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
     assert (sprite.x, sprite.y) == pytest.approx(tuple(poses[19, :2]))
     assert sprite.opacity < 255 or sprite.color[3] < 255  # translucent
     window.close()
+
+
+def test_the_minimap_keys_and_a_click_on_it_move_the_camera(tmp_path):
+    window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
+    window.run_frames(frames=5)
+    minimap = window.panels.minimap
+    assert window.panels.show_minimap and minimap.builds == 1
+    track = window.session.world.track
+    far = track.checkpoints[len(track.checkpoints) // 2]  # across the track from the start
+    x, y = minimap.map_points(np.array([far[0]]), np.array([far[1]]))[0]
+    window.dispatch_event("on_mouse_press", x, y, 1, 0)
+    window.dispatch_events()
+    assert window.camera.free
+    assert (window.camera.x, window.camera.y) == pytest.approx(tuple(far), abs=40)
+    press(window, key.HOME)  # the whole track on screen
+    left, bottom, right, top = track.bounds
+    for px, py in ((left, bottom), (right, top)):
+        sx = (px - window.camera.x) * window.camera.zoom + window.width / 2
+        sy = (py - window.camera.y) * window.camera.zoom + window.height / 2
+        assert 0 <= sx <= window.width and 0 <= sy <= window.height
+    press(window, key.M)
+    assert not window.panels.show_minimap
+    window.close()
+
+
+def test_e_opens_the_track_in_the_editor_and_race_this_races_it(tmp_path):
+    window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
+    window.run_frames(frames=3)
+    track = window.session.world.track
+    press(window, key.E)
+    assert window.page == "editor" and window.editor.track is not None
+    assert np.array_equal(window.editor.track.gates, track.gates)
+    press(window, key.S)  # saved under runs/../tracks, never over another file
+    saved = sorted((tmp_path / "tracks").glob("track-*.json"))
+    assert len(saved) == 1 and "saved" in window.editor.message
+    press(window, key.R)  # race this
+    assert window.page == "race" and window.record is not None
+    assert np.array_equal(window.session.world.track.gates, track.gates)
+    window.close()
+
+
+def test_the_picker_opens_an_empty_editor_and_esc_comes_back(tmp_path):
+    window = make_app(tmp_path, width=1280, height=720)
+    press(window, key.E)
+    assert window.page == "editor" and window.editor.track is None
+    window.draw(1 / 60)
+    press(window, key.ESCAPE)
+    assert window.page == "menu"
+    window.close()

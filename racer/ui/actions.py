@@ -4,17 +4,24 @@ App's session, camera, overlay and messages."""
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
 import pyglet
 
+from racer.agents import registry
+from racer.errors import RacerError
 from racer.track import generate_track
 from racer.training.rundir import RunDir
+from racer.ui.editor import Editor
 from racer.ui.keys import help_text
+from racer.ui.minimap import fit_track
 from racer.ui.pace import SPEEDS
 
 MAX_SEED_DIGITS = 10
+COUNTDOWN = 3.0
+"""Seconds of "3, 2, 1" before a race of several drivers starts."""
 
 
 class RaceActions:
@@ -120,6 +127,72 @@ class RaceActions:
         if self.typing is not None:
             self.say(f"track seed: {self.typing}_   (Enter races it, Esc cancels)", 30.0)
 
+    def toggle_minimap(self) -> None:
+        self.panels.show_minimap = not self.panels.show_minimap
+
+    def fit_whole_track(self) -> None:
+        self.camera.free = True
+        self.camera.x, self.camera.y, self.camera.zoom = fit_track(
+            self.session.world.track, self.width, self.height)
+
+    def edit_track(self) -> None:
+        self.open_editor(self.session.world.track)
+
+    # ------------------------------------------------------------------ races
+
+    def race_begins(self) -> None:
+        """A round has begun on a world just reset: the lap clocks start."""
+        world = self.session.world
+        (self.record or self.lap_times).start(world)
+        if self.ghost is not None:
+            self.ghost.start(world)
+
+    def start_countdown(self) -> None:
+        """A race of several drivers starts after "3, 2, 1"."""
+        if self.record is not None:
+            self.countdown = COUNTDOWN
+            self._count_down(0.0)
+
+    def _count_down(self, dt: float) -> None:
+        self.countdown = max(0.0, self.countdown - dt)
+        if self.countdown > 0:
+            self.overlay.show_text("countdown", f"  {math.ceil(self.countdown)}  ")
+        elif self.overlay.visible == "countdown":
+            self.overlay.hide()
+            self.say("GO!", seconds=1.0)
+
+    # ------------------------------------------------------------------ the editor
+
+    def open_editor(self, track) -> None:
+        """The track editor's page, on ``track`` (None: the draft kept, or an empty grid)."""
+        if self.page == "race":
+            self.back_to_menu()
+        if self.editor is None:
+            self.editor = Editor(track)
+        elif track is not None:
+            self.editor.open(track)
+        self.page = "editor"
+
+    def editor_action(self, action: str | None) -> None:
+        """What the editor asked for: save the draft, race it, train on it, or go back."""
+        editor = self.editor
+        if action == "back":
+            self.page = "menu"
+        elif action == "save":
+            path = fresh_path(self.options.runs.parent / "tracks", "track", ".json")
+            try:
+                editor.save(path)
+                editor.message = f"saved {path}"
+            except (RacerError, OSError) as error:
+                editor.message = str(error)
+        elif action in ("race", "train"):
+            self.options.track = editor.track
+            wanted = (lambda k: k.races) if action == "race" else (
+                lambda k: k.trains)
+            self.kept.clear()  # a kept run raced another track
+            self.menu.paused.clear()
+            self.start(next(k.name for k in registry.BRAINS if wanted(k)))
+
     # ------------------------------------------------------------------ files
 
     def save(self) -> Path | None:
@@ -158,3 +231,12 @@ class RaceActions:
 
 def track_name(track) -> str:
     return f"seed {track.seed}" if track.seed is not None else track.name
+
+
+def fresh_path(folder: Path, stem: str, suffix: str) -> Path:
+    """folder/stem-N.suffix with the first N not taken (nothing is overwritten)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    n = 1
+    while (folder / f"{stem}-{n}{suffix}").exists():
+        n += 1
+    return folder / f"{stem}-{n}{suffix}"

@@ -13,7 +13,6 @@ does it).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -28,22 +27,21 @@ from racer.agents import registry
 from racer.config import Config
 from racer.errors import RacerError
 from racer.ghost import GhostRecorder
-from racer.laps import LapTimes, standings
+from racer.laps import LapTimes
 from racer.training import Session
-from racer.training.history import WINDOW
 from racer.training.race import RaceRecord, results_table, time_limit
 from racer.training.rundir import newest_run
 from racer.ui.actions import RaceActions
 from racer.ui.camera import Camera
-from racer.ui.chart import MAX_POINTS, LiveChart
 from racer.ui.display import gl_config
-from racer.ui.hud import Hud, race_status
+from racer.ui.editor import Editor
+from racer.ui.hud import race_status
 from racer.ui.keys import KEYMAP, help_text, keys_markdown
-from racer.ui.leaderboard import Leaderboard
 from racer.ui.menu import Menu, Pick
 from racer.ui.options import AppOptions, KeptRun, RaceSetup
 from racer.ui.overlay import Overlay, ui_scale
 from racer.ui.pace import SPEEDS, TICK, Pacer, speed_text
+from racer.ui.panels import RacePanels
 from racer.ui.render import ASSETS, load_image
 from racer.ui.scene import RaceScene
 
@@ -51,13 +49,8 @@ __all__ = ["App", "AppOptions", "KEYMAP", "RaceSetup", "SPEEDS", "help_text", "k
 
 DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
 """In "Drive yourself" the arrows drive the car instead."""
-LEADERBOARD_ROWS = 8
-COUNTDOWN = 3.0
-"""Seconds of "3, 2, 1" before a race of several drivers starts."""
 RACE_MODELS = 3
 """A race from the picker: the newest saved models it lines up, besides pursuit and you."""
-CHART_ROWS = MAX_POINTS + WINDOW
-"""The newest history rows the chart needs (its 10-point averages look back)."""
 
 
 class App(RaceActions, pyglet.window.Window):
@@ -73,7 +66,11 @@ class App(RaceActions, pyglet.window.Window):
         self.keys = key.KeyStateHandler()
         self.push_handlers(self.keys)
         self.menu = Menu(registry.BRAINS, options.config, options.runs)
-        self.hud, self.chart, self.leaderboard = Hud(), LiveChart(), Leaderboard()
+        self.panels = RacePanels()
+        self.hud, self.chart = self.panels.hud, self.panels.chart
+        self.leaderboard = self.panels.leaderboard
+        self.editor: Editor | None = None
+        """The track editor's page (kept when left, so its draft is there next time)."""
         self.overlay, self.camera, self.scene = Overlay(), Camera(), RaceScene()
         self.pacer = Pacer()
         self.page = "menu"
@@ -250,7 +247,7 @@ class App(RaceActions, pyglet.window.Window):
         """The event loop's redraw: the picker only when something changed (so an idle
         picker costs nothing), a race every frame after its ticks."""
         self.update(dt)
-        if self.page == "menu" and not self._dirty and not self.overlay.visible:
+        if self.page != "race" and not self._dirty and not self.overlay.visible:
             return
         self._dirty = False
         super().draw(dt)
@@ -266,9 +263,9 @@ class App(RaceActions, pyglet.window.Window):
     def on_draw(self) -> None:
         self.clear()
         width, height, scale = self.width, self.height, self.ui_scale
-        if self.page == "menu":
+        if self.page != "race":
             self.view = Mat4()
-            self.menu.draw(width, height, scale)
+            (self.menu if self.page == "menu" else self.editor).draw(width, height, scale)
             self.overlay.draw(width, height, scale)
             return
         world = self.session.world
@@ -280,54 +277,11 @@ class App(RaceActions, pyglet.window.Window):
         self.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
-        lines = self.status_lines()
-        if self.training_view:
-            lines += ["", "TRAINING VIEW: the track is not drawn, so learning runs faster;",
-                      "N shows it again"]
-        self.hud.update(lines, self.message, width, height, scale)
-        self.hud.draw()
-        board_top = height - 8
-        self.leaderboard.update(self._standings(), self.selected, width - 8, board_top, scale,
-                                *self._best_laps())
-        self.leaderboard.draw()
-        chart_w, chart_h = 320 * scale, 160 * scale
-        self.chart.update(self.session.history.tail(CHART_ROWS), self.kind.unit,
-                          width - chart_w - 8, 8 + 40 * scale, chart_w, chart_h, scale)
-        self.chart.draw()
+        self.panels.draw(self, self.status_lines(), width, height, scale)
         self.overlay.draw(width, height, scale)
 
     def _standings(self) -> list[dict]:
-        rows = standings(self.session.world, self.lap_times, top=LEADERBOARD_ROWS,
-                         also=self.selected)
-        if self.record is not None:  # a race: the drivers' names
-            for row in rows:
-                row["name"] = self.record.names[row["car"]]
-        return rows
-
-    def race_begins(self) -> None:
-        """A round has begun on a world just reset: the lap clocks start."""
-        world = self.session.world
-        (self.record or self.lap_times).start(world)
-        if self.ghost is not None:
-            self.ghost.start(world)
-
-    def start_countdown(self) -> None:
-        """A race of several drivers starts after "3, 2, 1"."""
-        if self.record is not None:
-            self.countdown = COUNTDOWN
-            self._count_down(0.0)
-
-    def _count_down(self, dt: float) -> None:
-        self.countdown = max(0.0, self.countdown - dt)
-        if self.countdown > 0:
-            self.overlay.show_text("countdown", f"  {math.ceil(self.countdown)}  ")
-        elif self.overlay.visible == "countdown":
-            self.overlay.hide()
-            self.say("GO!", seconds=1.0)
-
-    def _best_laps(self) -> tuple[float | None, float | None]:
-        race = self.lap_times.race_best
-        return (race[0] if race else None), self.lap_times.run_best
+        return self.panels.standings(self)
 
     def status_lines(self) -> list[str]:
         speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
@@ -355,6 +309,12 @@ class App(RaceActions, pyglet.window.Window):
         self._dirty = True
         if self.page == "menu":
             return self._menu_key(symbol, modifiers)
+        if self.page == "editor":
+            if symbol == key.F1:
+                self.toggle_help()
+            else:
+                self.editor_action(self.editor.on_key_press(symbol, modifiers))
+            return pyglet.event.EVENT_HANDLED
         if self.typing is not None:
             self.seed_key(symbol)
             return pyglet.event.EVENT_HANDLED
@@ -380,6 +340,8 @@ class App(RaceActions, pyglet.window.Window):
                 self.close()
         elif symbol == key.F1:
             self.toggle_help()
+        elif symbol == key.E:
+            self.open_editor(None)
         else:
             pick = self.menu.key(symbol, modifiers)
             if pick is not None:
@@ -388,14 +350,28 @@ class App(RaceActions, pyglet.window.Window):
 
     def on_mouse_press(self, x, y, button, modifiers):
         self._dirty = True
-        if self.page == "menu" and button == mouse.LEFT:
+        if self.page == "editor":
+            self.editor_action(self.editor.on_mouse_press(x, y, button, modifiers))
+        elif self.page == "menu" and button == mouse.LEFT:
             pick = self.menu.click(x, y)
             if pick is not None:
                 self.start(pick)
+        elif self.page == "race" and button == mouse.LEFT:
+            point = self.panels.map_click(x, y)
+            if point is not None:  # a click on the minimap: the camera goes there
+                self.camera.free = True
+                self.camera.jump(*point)
+
+    def on_mouse_release(self, x, y, button, modifiers):
+        if self.page == "editor":
+            self._dirty = True
+            self.editor.on_mouse_release(x, y)
 
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
         self._dirty = True
-        if self.page == "race":
+        if self.page == "editor":
+            self.editor.on_mouse_drag(x, y, buttons)
+        elif self.page == "race" and self.panels.map_click(x - dx, y - dy) is None:
             self.camera.drag(dx, dy)
 
     def on_mouse_scroll(self, x, y, scroll_x, scroll_y):

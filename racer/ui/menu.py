@@ -378,8 +378,8 @@ class Menu:
                     "    Tab: cards    Enter: start")
         into = "" if not self._panel_items() else \
             "    Tab: choose a run" if kind.watches else "    Tab: settings"
-        return (f"Up/Down + Enter, 1-{n} or a second click: start{into}    F1: keys    "
-                "Esc: quit")
+        return (f"Up/Down + Enter, 1-{n} or a second click: start{into}    E: track editor"
+                "    F1: keys    Esc: quit")
 
     def _rect(self, x: float, y: float, w: float, h: float, color, layer: int = 1) -> None:
         self._drawn.append(shapes.Rectangle(x, y, w, h, color=color, batch=self.batch,
