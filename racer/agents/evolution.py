@@ -40,20 +40,33 @@ def mutate(genomes: np.ndarray, config: EvolutionConfig, rng: np.random.Generato
     return genomes + step
 
 
+def sources(p: int, size: int, elitism: bool) -> np.ndarray:
+    """Which of p parents (best first) each of breed's ``size`` children copies, (size,):
+    with elitism the parents themselves first, then parent k mod p for the k-th mutant."""
+    kept = np.arange(p) if elitism else np.arange(0)
+    return np.concatenate([kept, np.arange(size - len(kept)) % p])
+
+
 def breed(parents: np.ndarray, size: int, config: EvolutionConfig,
           rng: np.random.Generator) -> np.ndarray:
     """The next generation (size, P) from parents (p, P), best first: child k is a mutated
-    copy of parent k mod p; with elitism the parents come first, unmutated."""
-    keep = parents if config.elitism else parents[:0]
-    children = parents[np.arange(size - len(keep)) % len(parents)]
-    return np.concatenate([keep, mutate(children, config, rng)])
+    copy of parent k mod p; with elitism the parents come first, unmutated (``sources``)."""
+    rows = sources(len(parents), size, config.elitism)
+    keep = len(parents) if config.elitism else 0
+    return np.concatenate([parents[rows[:keep]], mutate(parents[rows[keep:]], config, rng)])
 
 
 class Evolution(Brain):
-    """A population of ``config.population`` networks that evolves after every generation."""
+    """A population of ``config.population`` networks that evolves after every generation.
+
+    Its rounds can race at once (``parallel_rounds``): ``act`` then takes the cars of k
+    rounds, (k * population, 6), round r's in rows r * population .. (r + 1) * population,
+    every network driving one car on each track, and ``finish`` is called once per round,
+    in order, as when the rounds race one after another: the same fitness, bit for bit."""
 
     extra_columns = ()
     model_file = NETWORK_FILE
+    parallel_rounds = True
 
     def __init__(self, config: EvolutionConfig, seed: int = 0,
                  params: CarParams | None = None) -> None:
@@ -70,17 +83,53 @@ class Evolution(Brain):
         self._score = np.zeros(self.n_cars)
         self._distance = np.zeros(self.n_cars)
         self._rounds = 0
+        # Lineage, for the window's network panel (read only; not part of the saved state):
+        self.parents = np.zeros((self.n_cars, 0), dtype=np.int64)
+        """(N, k): each car's parents, indices into the previous generation (k = 1: a child
+        is a mutated copy of one parent; k = 0 for the first generation and after a resume)."""
+        self.kept = np.zeros(self.n_cars, dtype=bool)
+        """(N,): the car is its parent kept unmutated (elitism)."""
+        self.parent_fitness = np.zeros(0)
+        """(N,) of the previous generation: each car's fitness (checkpoints, all rounds)."""
+        self._world = None
+
+    def start(self, world) -> None:
+        self._world = world
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return self.population.act(obs)
+        if len(obs) == self.n_cars:
+            return self.population.act(obs)
+        return self._tiles(len(obs) // self.n_cars).act(obs)
+
+    def _tiles(self, k: int) -> MLPPopulation:
+        """The population repeated k times, one copy per round raced at once (parallel
+        rounds), kept until the population changes."""
+        tiled = getattr(self, "_tiled", None)
+        if tiled is None or tiled[0] is not self.population or tiled[1] != k:
+            p = self.population
+            tiled = (p, k, MLPPopulation(np.tile(p.genomes, (k, 1)), p.shape, p.biases,
+                                         p.hidden))
+            self._tiled = tiled
+        return tiled[2]
+
+    def fitness_so_far(self) -> np.ndarray:
+        """(N,) each car's fitness in this generation so far: checkpoints of the rounds
+        finished and of the one racing now."""
+        racing = self._world.score if self._world is not None else 0.0
+        return self._score + racing
 
     def finish(self, world) -> dict[str, float] | None:
         self._score += world.score
         self._distance += world.next_checkpoint_distance
         self._rounds += 1
+        self._world = None  # counted in _score now
         if self._rounds < self.rounds:
             return None
         order = rank(self._score, self._distance)
+        c = self.config
+        self.parents = order[sources(c.parents, c.population, c.elitism)][:, None]
+        self.kept = np.arange(c.population) < (c.parents if c.elitism else 0)
+        self.parent_fitness = self._score.copy()
         self._score[:], self._distance[:], self._rounds = 0, 0, 0
         parents = self.population.genomes[order[: self.config.parents]]
         self.best = self.population.subset(order[:1])
@@ -104,6 +153,9 @@ class Evolution(Brain):
         self.population = MLPPopulation(genomes, self.config.shape, self.config.biases,
                                         self.config.hidden)
         self.generation = int(state["index"])
+        self.parents = np.zeros((self.n_cars, 0), dtype=np.int64)  # not saved: unknown
+        self.kept[:] = False
+        self.parent_fitness = np.zeros(0)
 
     @property
     def can_save(self) -> bool:

@@ -127,6 +127,9 @@ class RaceActions:
         if self.typing is not None:
             self.say(f"track seed: {self.typing}_   (Enter races it, Esc cancels)", 30.0)
 
+    def toggle_network(self) -> None:
+        self.panels.show_network = not self.panels.show_network
+
     def toggle_minimap(self) -> None:
         self.panels.show_minimap = not self.panels.show_minimap
 

@@ -27,6 +27,8 @@ KEYMAP = (
     Binding((key.R,), "R", "retry_track", "race the same track again (the round starts over)"),
     Binding((key.T,), "T", "new_track", "a new random track (the round starts over)"),
     Binding((key.G,), "G", "type_seed", "type a track seed, then Enter (Esc cancels)"),
+    Binding((key.V,), "V", "toggle_network",
+            "the selected car's network, live: inputs, neurons, weights, outputs"),
     Binding((key.E,), "E", "edit_track", "open this track in the track editor"),
     Binding((key.M,), "M", "toggle_minimap", "minimap on or off (click it: the camera goes there)"),
     Binding((key.HOME,), "Home", "fit_whole_track", "fit the whole track on screen"),

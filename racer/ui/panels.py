@@ -5,17 +5,23 @@ and ``scale`` every frame and rebuilds only what changed."""
 
 from __future__ import annotations
 
+from collections import deque
+
+from racer.agents.inspect import lineage, network_of, q_values
 from racer.laps import standings
 from racer.training.history import WINDOW
 from racer.ui.chart import MAX_POINTS, LiveChart
 from racer.ui.hud import Hud
 from racer.ui.leaderboard import Leaderboard
 from racer.ui.minimap import Minimap, view_rect
+from racer.ui.network_view import Q_POINTS, NetworkPanel
 
 LEADERBOARD_ROWS = 8
 CHART_ROWS = MAX_POINTS + WINDOW
 """The newest history rows the chart needs (its 10-point averages look back)."""
 MARGIN = 8
+NETWORK_SIZE = (420, 300)
+"""The network panel's size, px at scale 1."""
 TRAINING_VIEW = ["", "TRAINING VIEW: the track is not drawn, so learning runs faster;",
                  "N shows it again"]
 
@@ -25,6 +31,12 @@ class RacePanels:
         self.hud, self.chart, self.leaderboard = Hud(), LiveChart(), Leaderboard()
         self.minimap = Minimap()
         self.show_minimap = True
+        self.network = NetworkPanel()
+        self.show_network = False
+        self.q_history: deque = deque(maxlen=Q_POINTS)
+        """TD3's twin Q values of the selected car, a point a frame that ticked."""
+        self._q_for: tuple = ()
+        self._q_tick = -1
 
     def draw(self, app, lines: list[str], width: int, height: int, scale: float) -> None:
         """Every panel for the App's race (its session, selection, lap clocks, camera)."""
@@ -43,12 +55,35 @@ class RacePanels:
         self.chart.update(app.session.history.tail(CHART_ROWS), app.kind.unit,
                           width - chart_w - MARGIN, bottom, chart_w, chart_h, scale)
         self.chart.draw()
+        left = MARGIN
+        if self.show_network:
+            self.draw_network(app, left, bottom, scale)
+            left += NETWORK_SIZE[0] * scale + MARGIN
         if self.show_minimap:
             camera = app.camera
             self.minimap.update(world, app.selected,
                                 view_rect(camera.x, camera.y, camera.zoom, width, height),
-                                MARGIN, bottom, 260 * scale, 160 * scale, scale)
+                                left, bottom, 260 * scale, 160 * scale, scale)
             self.minimap.draw()
+
+    def draw_network(self, app, x: float, y: float, scale: float) -> None:
+        """The selected car's network, its inputs and outputs live; TD3's Q values over the
+        last seconds; the EA's parents and fitness so far."""
+        brain, world, car = app.session.brain, app.session.world, app.selected
+        obs = world.observe()[car]
+        if self._q_for != (id(brain), car):  # another car or brain: a fresh chart
+            self.q_history.clear()
+            self._q_for = (id(brain), car)
+        if world.tick != self._q_tick:  # a point a frame that ticked (none while paused)
+            q = q_values(brain, obs)
+            if q is not None:
+                self.q_history.append(q)
+            self._q_tick = world.tick
+        self.network.update(network_of(brain, car, obs), x, y, NETWORK_SIZE[0] * scale,
+                            NETWORK_SIZE[1] * scale, scale,
+                            title=f"car {car + 1} - {app.kind.title}",
+                            q_history=self.q_history, lineage=lineage(brain, car))
+        self.network.draw()
 
     @staticmethod
     def standings(app) -> list[dict]:
@@ -67,3 +102,4 @@ class RacePanels:
 
     def delete(self) -> None:
         self.minimap.delete()
+        self.network.delete()
