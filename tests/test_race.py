@@ -94,3 +94,16 @@ def test_bad_race_input_is_one_line(capsys, tmp_path):
     assert "nothing" in capsys.readouterr().err
     with pytest.raises(RacerError):
         Race(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(0), n_laps=0)
+
+
+def test_a_finished_car_s_result_is_what_it_had_when_it_finished():
+    lineup = Lineup([Entrant("p", PursuitBrain(1)), Entrant("q", StandStill())])
+    race = Race(lineup, generate_track(0), n_laps=1)
+    while race.record.finished_at[0] < 0:
+        race.step()
+    at_finish = int(race.world.score[0])
+    for _ in range(100):  # it drives on; the other has not finished
+        race.step()
+    first = race.record.results(race.world)[0]
+    assert race.world.score[0] > at_finish and first["checkpoints"] == at_finish
+    assert first["laps"] == 1 and at_finish == len(race.world.checkpoints) + 1

@@ -168,7 +168,7 @@ BRAINS: list[BrainKind] = [
               _td3(ddpg=True), trains=True, unit="episode", cars=("td3", "cars"),
               model_file=TORCH_FILE, load_model=_actor_driver),
     BrainKind("lineup", "Race what you trained",
-              "your newest saved models, the pursuit driver and you: one car each, 3 laps",
+              "your newest saved models, the pursuit driver and you, 3 laps",
               _race, keyboard=True, races=True),
     BrainKind("watch", "Watch a saved model",
               "a run from runs/ (pick it in the list), or play --load PATH", _saved,

@@ -38,17 +38,21 @@ class RaceRecord:
         self.names, self.n_laps = list(names), n_laps
         self.lap_times = LapTimes()
         self.finished_at = np.zeros(0, dtype=np.int64)
+        self.final_score = np.zeros(0, dtype=np.int64)
 
     def start(self, world: World) -> None:
         self.lap_times.start(world)
         self.finished_at = np.full(world.n_cars, -1, dtype=np.int64)
         """The tick each car completed its laps, -1 while it has not."""
+        self.final_score = np.zeros(world.n_cars, dtype=np.int64)
+        """Each finished car's checkpoints when it finished (it drives on; they count not)."""
 
     def update(self, world: World) -> None:
         """After each tick."""
         self.lap_times.update(world)
         done = (laps(world.score, len(world.checkpoints)) >= self.n_laps) & (self.finished_at < 0)
         self.finished_at[done] = world.tick
+        self.final_score[done] = world.score[done]
 
     def over(self, world: World) -> bool:
         return bool(world.tick >= world.max_ticks
@@ -68,10 +72,10 @@ class RaceRecord:
         k, rows = len(world.checkpoints), []
         for position, car in enumerate(self.order(world), start=1):
             best, finished = self.lap_times.best_lap[car], self.finished_at[car]
+            score = self.final_score[car] if finished >= 0 else world.score[car]
             rows.append({
                 "position": position, "name": self.names[car],
-                "checkpoints": int(world.score[car]),
-                "laps": int(min(laps(world.score[car], k), self.n_laps)),
+                "checkpoints": int(score), "laps": int(laps(score, k)),
                 "best_lap": None if math.isnan(best) else round(float(best), 3),
                 "finish_s": round(finished / TICKS_PER_SECOND, 3) if finished >= 0 else None,
                 "crashed": bool(not world.alive[car] and finished < 0),

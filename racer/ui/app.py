@@ -233,7 +233,7 @@ class App(RaceActions, pyglet.window.Window):
             if self.ghost.update(world):
                 self.say(f"a new best lap: {self.ghost.ghost.lap_s:.2f} s, your ghost now")
         if self.record is not None and self.record.over(world):
-            self.waiting = "finished"
+            self.waiting, self.message = "finished", ""
             self.overlay.show_text("results", "Race over\n\n" + results_table(
                 self.record.results(world)) + "\n\nR: again on this track   any key: a "
                 "new track   Esc: the picker")
