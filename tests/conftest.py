@@ -68,3 +68,19 @@ def no_warnings() -> Iterator[None]:
 def racer_home(tmp_path_factory, monkeypatch) -> None:
     """Ghosts and other per-user files go to a temporary home, never the real ~/.racer."""
     monkeypatch.setenv("RACER_HOME", str(tmp_path_factory.mktemp("racer-home")))
+
+
+def hidden_window(width: int, height: int):
+    """A hidden pyglet window of 8 bits a channel (headless EGL's default, RGB 565, shifts
+    colours), its view the identity; or skip where there is no headless OpenGL. The test
+    module sets pyglet's headless option before it imports pyglet.window."""
+    import pyglet
+    from pyglet.math import Mat4
+
+    try:
+        config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8)
+        win = pyglet.window.Window(width, height, visible=False, config=config)
+    except Exception as e:  # no EGL / GL here
+        pytest.skip(f"no headless OpenGL: {e}")
+    win.view = Mat4()
+    return win

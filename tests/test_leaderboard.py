@@ -12,7 +12,7 @@ from collections.abc import Iterator  # noqa: E402
 import numpy as np  # noqa: E402
 import pyglet.window  # noqa: E402
 import pytest  # noqa: E402
-from pyglet.math import Mat4  # noqa: E402
+from conftest import hidden_window  # noqa: E402
 
 from racer.ui import leaderboard  # noqa: E402
 from racer.ui.leaderboard import HEADER, Leaderboard, row_text  # noqa: E402
@@ -23,12 +23,7 @@ W, H = 640, 400
 
 @pytest.fixture(scope="module")
 def window() -> Iterator[pyglet.window.Window]:
-    try:
-        config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8)
-        win = pyglet.window.Window(W, H, visible=False, config=config)
-    except Exception as e:  # no EGL / GL here
-        pytest.skip(f"no headless OpenGL: {e}")
-    win.view = Mat4()
+    win = hidden_window(W, H)
     yield win
     win.close()
 

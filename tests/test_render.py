@@ -15,6 +15,7 @@ import pytest
 pyglet.options["headless"] = True
 
 import pyglet.window  # noqa: E402  (after choosing headless)
+from conftest import hidden_window  # noqa: E402
 from pyglet.math import Mat4, Vec3  # noqa: E402
 
 from racer.car.params import RAY_ENDS  # noqa: E402
@@ -29,12 +30,7 @@ SNAPSHOT_ENV = "RACER_RENDER_CHECK"
 
 @pytest.fixture(scope="module")
 def window() -> Iterator[pyglet.window.Window]:
-    try:
-        # 8 bits a channel: headless EGL's default config is RGB 565, which shifts colours.
-        config = pyglet.gl.Config(red_size=8, green_size=8, blue_size=8, alpha_size=8)
-        win = pyglet.window.Window(W, H, visible=False, config=config)
-    except Exception as e:  # no EGL / GL here
-        pytest.skip(f"no headless OpenGL: {e}")
+    win = hidden_window(W, H)
     yield win
     win.close()
 

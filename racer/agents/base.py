@@ -17,6 +17,7 @@ drives with the dynamics it learned on. Brains are listed in ``agents/registry.p
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +54,13 @@ class Brain:
         episode is over too, or None to race another round (a fresh track) first."""
         return {}
 
+    def finishing(self, world) -> Iterator[None]:
+        """finish() in pieces the window can spread over frames: a generator that yields
+        between pieces of work (TD3: the updates an episode still owes) and returns what
+        finish() returns. The same work in the same order, so the same run."""
+        return self.finish(world)
+        yield  # a generator, though this one has no pieces
+
     def driver(self) -> Brain | None:
         """A brain that drives one car with the current model and does not learn (what
         validation scores), or None while there is no model yet."""
@@ -79,3 +87,12 @@ class Brain:
         """Continue from ``state()``'s arrays and the model file a run directory holds
         (``model``, which may not exist yet); ValueError when they do not fit."""
         raise NotImplementedError(f"{type(self).__name__} does not train, so it cannot resume")
+
+
+def finished(work: Iterator[None]):
+    """Run a finishing() generator to its end; its return value."""
+    while True:
+        try:
+            next(work)
+        except StopIteration as done:
+            return done.value

@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from racer.agents.base import Brain
+from racer.agents.base import Brain, finished
 from racer.agents.learner import TD3, Group, drive, mlp
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
@@ -120,9 +120,15 @@ class TD3Brain(Brain):
                                                self.config.batch_size)
 
     def finish(self, world) -> dict[str, float]:
+        return finished(self.finishing(world))
+
+    def finishing(self, world):
+        """The updates the episode still owes (at least ``min_episode_updates`` an episode),
+        one a piece, then the row's values."""
         if self._can_learn():
             for _ in range(self.config.min_episode_updates - self._episode_updates):
                 self.learner.update()
+                yield
         self.episode += 1
         return {"transitions": self.transitions, "updates": self.learner.critic_updates}
 
