@@ -360,3 +360,21 @@ def test_an_empty_cell_reads_as_none_and_its_column_as_nan(tmp_path):
     history = History.read_csv(path)
     assert history.rows[0]["val_mean"] is None and history.rows[1]["val_mean"] == 80.5
     assert np.isnan(history.column("val_mean")[0])
+
+
+def test_plot_history_counts_generations_from_1_as_the_window_does(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    drawn = []
+    save = Figure.savefig
+
+    def keep_lines(figure, *args, **kwargs):
+        drawn.extend(list(line.get_xdata()) for ax in figure.axes for line in ax.lines)
+        return save(figure, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep_lines)
+    history = learning_curve(5)
+    assert list(history.column("index")) == [0, 1, 2, 3, 4]
+    plot_history(history, tmp_path / "history.png")
+    full = [x for x in drawn if len(x) == 5]
+    assert full and all(x == [1, 2, 3, 4, 5] for x in full)  # the HUD's "generation 1"
