@@ -1,5 +1,5 @@
 """`racer bench sim|per|td3`: how fast the simulation, prioritized replay and TD3's updates
-run on this machine, on one core."""
+run on this machine, on one core (`racer bench env`, the vector environment: racer.env.bench)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 from racer.agents.mlp import MLPPopulation
 from racer.agents.replay import PrioritizedReplayBuffer
 from racer.track import generate_track
-from racer.world import World
+from racer.world import EPISODE_TICKS, World
 
 
 def pin_to_one_core() -> None:
@@ -21,21 +21,26 @@ def pin_to_one_core() -> None:
 
 
 def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
-              backend: str = "auto") -> dict:
+              backend: str = "auto", tracks: int = 1) -> dict:
     """Drive `cars` random 6-4-4-2 networks (weights uniform in [-0.5, 0.5], linear hidden
-    layers, sigmoid outputs) for `seconds` of wall time; a fresh seeded track and fresh
-    cars whenever all have crashed or 1200 ticks have passed. Counts the steps of live cars.
+    layers, sigmoid outputs) on each of `tracks` tracks, all in one World, for `seconds` of
+    wall time; a track's cars start again, on a fresh seeded track with fresh networks,
+    whenever all of them have crashed or 1200 ticks have passed (the tracks are made inside
+    the timing, as training makes them). Counts the steps of live cars.
     """
     pin_to_one_core()
     rng = np.random.default_rng(seed)
-    world = World(generate_track(seed), cars, backend=backend)
-    brains = MLPPopulation.random(rng, cars)
+    n = cars * tracks
+    world = World([generate_track(seed + t) for t in range(tracks)], n, backend=backend)
+    brains = MLPPopulation.random(rng, n)
     for _ in range(20):  # compile and warm the caches outside the timing
         world.step(brains.act(world.observe()))
 
-    track_seed = seed
+    track_seed = seed + tracks - 1
     car_steps = ticks = episodes = 0
+    new_tracks_s = 0.0  # of the wall time, making fresh tracks and putting cars on them
     obs = world.reset()
+    timeout = EPISODE_TICKS  # the tick at which the longest-racing track runs out of time
     start = time.perf_counter()
     deadline = start + seconds
     while True:
@@ -44,25 +49,70 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         car_steps += live
         ticks += 1
         obs = result.obs
-        if result.done:
-            episodes += 1
+        over = None
+        if tracks == 1:  # today's loop: over when every car has crashed or time is up
+            over = np.ones(1, bool) if world.n_alive == 0 or world.tick >= timeout else None
+        elif world.tick >= timeout or result.crashed.any():  # a track may be over
+            over = ~world.alive.reshape(tracks, cars).any(axis=1)
+            over |= world.track_ticks >= EPISODE_TICKS
+        if over is not None and over.any():
+            episodes += int(over.sum())
             if time.perf_counter() >= deadline:
                 break
-            track_seed += 1
-            obs = world.reset(generate_track(track_seed))
-            brains = MLPPopulation.random(rng, cars)
+            ended = np.flatnonzero(over).tolist()
+            began = time.perf_counter()
+            fresh = [generate_track(track_seed + 1 + j) for j in range(len(ended))]
+            track_seed += len(ended)
+            obs = world.reset_tracks(ended, fresh)
+            new_tracks_s += time.perf_counter() - began
+            for t in ended:
+                brains.genomes[t * cars:(t + 1) * cars] = MLPPopulation.random(rng, cars).genomes
+            timeout = world.tick - int(world.track_ticks.max()) + EPISODE_TICKS
         elif ticks % 256 == 0 and time.perf_counter() >= deadline:
             break
     wall = time.perf_counter() - start
     return {
         "car_steps_per_s": round(car_steps / wall),
         "ticks_per_s": round(ticks / wall),
-        "cars": cars,
+        "cars": n,
+        "tracks": tracks,
         "wall_s": round(wall, 3),
         "episodes": episodes,
         "mean_alive": round(car_steps / max(ticks, 1), 2),
+        "new_tracks_s": round(new_tracks_s, 3),
         "backend": world.backend,
     }
+
+
+def checked(*, cars: int, seconds: float, seed: int, tracks: int, envs: int) -> None:
+    """RacerError, in one line naming the option, for a benchmark's option out of range."""
+    from racer.config import MAX_NETWORKS
+    from racer.errors import RacerError
+
+    for name, value, top in (("cars", cars, MAX_NETWORKS), ("tracks", tracks, 1000),
+                             ("envs", envs, 4096)):
+        if not 1 <= value <= top:
+            raise RacerError(f"--{name} {value}: must be a whole number of at least 1 and at "
+                             f"most {top:,}")
+    if cars * tracks > MAX_NETWORKS:
+        raise RacerError(f"--cars {cars} --tracks {tracks}: {cars * tracks:,} cars; allowed: "
+                         f"at most {MAX_NETWORKS:,} in all")
+    if seed is not None and not 0 <= seed < 2**31:
+        raise RacerError(f"--seed {seed}: must be a whole number in [0, 2**31)")
+    if not 0 < seconds <= 3600:  # NaN and infinity fail too
+        raise RacerError(f"--seconds {seconds:g}: must be a number above 0 and at most "
+                         "3600 (an hour)")
+
+
+def run(what: str, *, cars: int, seconds: float, seed: int, backend: str,
+        tracks: int) -> dict:
+    """`racer bench sim|per|td3`: the figures of one benchmark (`env`, which times racer.env,
+    a layer above this one, is racer.env.bench)."""
+    if what == "per":
+        return bench_per(seed=seed)
+    if what == "sim":
+        return bench_sim(cars=cars, seconds=seconds, seed=seed, backend=backend, tracks=tracks)
+    return bench_td3(seconds=seconds, seed=seed)
 
 
 def bench_td3(seconds: float = 3.0, batch: int = 512, seed: int = 0) -> dict:

@@ -143,11 +143,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="measure the simulation's speed on one core",
                            description="Benchmarks, on one core.")
-    bench.add_argument("what", choices=["sim", "per", "td3"],
-                       help="sim: 40 cars of random networks, car-steps and ticks per second; "
-                       "per: one prioritized sample + priority update of 512, at 10k and 1M "
-                       "stored; td3: TD3 updates per second at batch 512")
-    bench.add_argument("--cars", type=int, default=40, help="cars per world (default 40)")
+    bench.add_argument("what", choices=["sim", "env", "per", "td3"],
+                       help="sim: 40 cars of random networks a track, car-steps and ticks per "
+                       "second; env: the vector env against gymnasium's SyncVectorEnv, "
+                       "env-steps per second; per: one prioritized sample + priority update "
+                       "of 512, at 10k and 1M stored; td3: TD3 updates per second at batch 512")
+    bench.add_argument("--cars", type=int, default=40, help="cars a track (default 40)")
+    bench.add_argument("--tracks", type=int, default=1, help="sim: tracks in one World (1)")
+    bench.add_argument("--envs", type=int, default=64, help="env: sub-envs (default 64)")
+    bench.add_argument("--policy", choices=["steady", "random"], default="steady",
+                       help="env: a reactive driver (long episodes) or random actions")
     bench.add_argument("--seconds", type=float, default=3.0, help="wall time (default 3)")
     bench.add_argument("--seed", type=int, default=0, help="first track and network seed")
     bench.add_argument("--backend", choices=["auto", "numba", "numpy"], default="auto",
@@ -337,20 +342,18 @@ def _load_model(path: str, final: bool):
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from racer.bench import bench_per, bench_sim, bench_td3
+    from racer import bench
 
-    _cars(args.cars)
-    _seed(args.seed)
-    if not 0 < args.seconds <= 3600:  # NaN and infinity fail too
-        raise RacerError(f"--seconds {args.seconds:g}: must be a number above 0 and at most "
-                         "3600 (an hour)")
-    if args.what == "per":
-        result = bench_per(seed=args.seed)
-    elif args.what == "td3":
-        result = bench_td3(seconds=args.seconds, seed=args.seed)
+    bench.checked(cars=args.cars, seconds=args.seconds, seed=args.seed, tracks=args.tracks,
+                  envs=args.envs)
+    if args.what == "env":  # it times racer.env, a layer above racer.bench
+        from racer.env.bench import bench_env
+
+        result = bench_env(envs=args.envs, seconds=args.seconds, seed=args.seed,
+                           policy=args.policy)
     else:
-        result = bench_sim(cars=args.cars, seconds=args.seconds, seed=args.seed,
-                           backend=args.backend)
+        result = bench.run(args.what, cars=args.cars, seconds=args.seconds, seed=args.seed,
+                           backend=args.backend, tracks=args.tracks)
     _report(result, args.json)
     return 0
 

@@ -1,4 +1,5 @@
-"""World: N cars on one Track, advanced one fixed tick at a time, with checkpoint scoring.
+"""World: N cars on one Track or on several, advanced one fixed tick at a time, with
+checkpoint scoring.
 
 Units and frames: positions in px, x right and y up; angles in degrees counter-clockwise
 from +x; speed in px per tick; 1 tick = 1/40 s; an episode lasts at most 1200 ticks (30 s).
@@ -16,6 +17,12 @@ checkpoint is ``score % K`` (``next_checkpoint``): checkpoint 0 at the start, re
 first tick, so a car scores 1 before it has driven anywhere and a lap closes at K + 1,
 2K + 1, ... (``laps``). A car closer than 30 px to a wall has crashed: it stops
 and stays out until ``reset``. Same track, same actions: same rollout, bit for bit.
+
+Several tracks (``World([t0, t1, ...], n_cars)``): car i races track ``track_index[i]``
+(contiguous blocks by default), K is its track's, and one compiled call advances every car
+of every track; cars never interact, so each drives exactly as it would in a World of its
+own track. ``reset_tracks`` puts the cars of some tracks back on the start, on new tracks if
+given; ``track_view(t)`` reads the cars of track t as a one-track World would show them.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from racer.car import fast
+from racer.car.pack import TrackPack
 from racer.car.params import (
     CAR_RADIUS,
     CHECKPOINT_RADIUS,
@@ -54,49 +62,178 @@ class StepResult(NamedTuple):
 
 
 class World:
-    """N cars on one track. ``backend``: "numba" (compiled tick), "numpy", or "auto"."""
+    """N cars on one track or on T tracks. ``tracks``: a Track, or a sequence of T Tracks
+    (the same Track may appear several times); ``track_index`` (N,) ints in [0, T): each
+    car's track, by default T contiguous blocks of N / T cars. ``backend``: "numba"
+    (compiled tick), "numpy", or "auto"."""
 
-    def __init__(self, track, n_cars: int, params: CarParams | Sequence[CarParams] | None = None,
-                 *, max_ticks: int = EPISODE_TICKS, backend: str = "auto") -> None:
+    def __init__(self, tracks, n_cars: int,
+                 params: CarParams | Sequence[CarParams] | None = None, *,
+                 track_index: Sequence[int] | np.ndarray | None = None,
+                 max_ticks: int = EPISODE_TICKS, backend: str = "auto") -> None:
         if n_cars < 1:
             raise ValueError(f"n_cars must be at least 1, got {n_cars}")
         if backend == "auto":
             backend = "numba" if fast.AVAILABLE else "numpy"
         if backend not in ("numba", "numpy") or (backend == "numba" and not fast.AVAILABLE):
             raise ValueError(f"backend {backend!r} is not available")
+        tracks = _track_list(tracks)
         self.backend = backend
         self.n_cars = n_cars
         self.max_ticks = max_ticks
         self.params = params_array(params, n_cars)
+        self.track_index = _track_index(track_index, len(tracks), n_cars)
+        """(N,) int64: the track of each car, an index into ``tracks``."""
+        self._cars = [_cars_of(self.track_index, t) for t in range(len(tracks))]
+        self._all = np.arange(n_cars)
         self._state = np.zeros((4, n_cars))
         self.x, self.y, self.angle, self.speed = self._state
         self.alive = np.ones(n_cars, dtype=bool)
         self.score = np.zeros(n_cars, dtype=np.int64)
+        self._k = np.ones(n_cars, dtype=np.int64)  # (N,) checkpoints of each car's track
+        self._cp_base = np.zeros(n_cars, dtype=np.int64)  # (N,) where they begin in the pack
+        self._grids: dict[int, tuple[object, WallGrid]] = {}  # id(track) -> (track, grid)
+        self.tracks: list = []
+        self.grids: list[WallGrid] = []
+        self._checkpoints: list[np.ndarray] = []
+        self._pack: TrackPack | None = None
+        self._started = np.zeros(len(tracks), dtype=np.int64)  # tick of each track's reset
+        self._obs = np.zeros((n_cars, OBS_SIZE), dtype=np.float32)
         self.tick = 0
         self.n_alive = n_cars
-        self.reset(track)
+        self.reset(tracks)
 
-    def reset(self, track=None) -> np.ndarray:
-        """Every car back to the spawn at rest, alive, score 0; optionally on a new track.
-        Returns the first observation (N, 6)."""
-        if track is not None:
-            self.track = track
-            self.grid = WallGrid.build(track.walls)
-            self.checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
-        sx, sy, sa = self.track.spawn
-        self._state[:] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
-        self.alive[:] = True
-        self.score[:] = 0
+    # ------------------------------------------------------------------ tracks and resets
+
+    @property
+    def n_tracks(self) -> int:
+        return len(self.tracks)
+
+    @property
+    def track(self):
+        """The track every car races (AttributeError when they race several)."""
+        return self.tracks[self._same_track()]
+
+    @property
+    def grid(self) -> WallGrid:
+        """The wall grid of ``track``."""
+        return self.grids[self._same_track()]
+
+    @property
+    def checkpoints(self) -> np.ndarray:
+        """(K, 2) float64 px: the checkpoints of ``track``."""
+        return self._checkpoints[self._same_track()]
+
+    @property
+    def checkpoint_count(self) -> np.ndarray:
+        """(N,) int64: K, the checkpoints of each car's track."""
+        return self._k.copy()
+
+    @property
+    def track_ticks(self) -> np.ndarray:
+        """(T,) int64: ticks since each track's cars were last put on the start."""
+        return self.tick - self._started
+
+    def reset(self, tracks=None) -> np.ndarray:
+        """Every car back to its track's spawn at rest, alive, score 0, tick 0; optionally on
+        new tracks (a Track for every car, or T Tracks, one per track index). Returns the
+        first observation (N, 6)."""
+        if tracks is not None:
+            tracks = _track_list(tracks)
+            if len(tracks) == 1:
+                tracks = tracks * max(1, self.n_tracks)
+            if self._pack is not None and len(tracks) != self.n_tracks:
+                raise ValueError(f"{len(tracks)} tracks for a World of {self.n_tracks}")
+            self._set_tracks(range(len(tracks)), tracks)
         self.tick = 0
-        self.n_alive = self.n_cars
-        self._obs = np.zeros((self.n_cars, OBS_SIZE), dtype=np.float32)
-        if self.backend == "numba":
-            g = self.grid
-            fast.sense(self._state, self.params, g.segments, g.cell_start, g.cell_segs,
-                       g.meta, self._obs)
-        else:
-            self._obs[:, :5] = read_sensors(self.grid, self.x, self.y, self.angle)
+        self._started[:] = 0
+        self._put_on_start(range(self.n_tracks), self._all)
         return self._obs.copy()
+
+    def reset_tracks(self, tracks: Sequence[int], new=None) -> np.ndarray:
+        """The cars of the tracks at indices ``tracks`` back to their spawn at rest, alive,
+        score 0, optionally each on a new track (``new``: one Track per index); the other
+        cars go on as they were, and ``tick`` goes on counting (``track_ticks`` restarts
+        for those). Returns the observation (N, 6)."""
+        tracks = [int(t) for t in tracks]
+        if new is not None:
+            new = _track_list(new)
+            if len(new) != len(tracks):
+                raise ValueError(f"{len(new)} new tracks for {len(tracks)} track indices")
+            self._set_tracks(tracks, new)
+        self._started[tracks] = self.tick
+        cars = np.concatenate([self._all[self._cars[t]] for t in tracks] or [self._all[:0]])
+        self._put_on_start(tracks, cars)
+        return self._obs.copy()
+
+    def track_view(self, track: int) -> TrackView:
+        """The cars of track index ``track``, read as a World of that track alone."""
+        return TrackView(self, track)
+
+    def _same_track(self) -> int:
+        first = self.tracks[0]
+        if any(t is not first for t in self.tracks):
+            raise AttributeError(f"this World races {self.n_tracks} tracks: see tracks, "
+                                 "track_index and track_view()")
+        return 0
+
+    def _set_tracks(self, indices, tracks) -> None:
+        """Track index indices[j] races tracks[j] from now on (its cars keep their state)."""
+        for t, track in zip(indices, tracks, strict=True):
+            grid = self._grid_of(track)
+            checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
+            if t == len(self.tracks):  # building the World
+                self.tracks.append(track)
+                self.grids.append(grid)
+                self._checkpoints.append(checkpoints)
+            else:
+                if track is self.tracks[t]:
+                    continue
+                self.tracks[t], self.grids[t], self._checkpoints[t] = track, grid, checkpoints
+                if self._pack is not None:
+                    self._pack.put(t, grid, checkpoints)
+            self._k[self._cars[t]] = len(checkpoints)
+        if self._pack is None:
+            self._pack = TrackPack(list(zip(self.grids, self._checkpoints, strict=True)))
+        self._cp_base[:] = self._pack.meta[self.track_index, fast.CP_BASE].astype(np.int64)
+
+    def _grid_of(self, track) -> WallGrid:
+        """The wall grid of a track, built once per track object (kept for the last few)."""
+        key = id(track)
+        if key in self._grids and self._grids[key][0] is track:
+            self._grids[key] = self._grids.pop(key)  # most recently used last
+            return self._grids[key][1]
+        grid = WallGrid.build(track.walls)
+        self._grids[key] = (track, grid)
+        while len(self._grids) > 2 * len(self._cars) + 8:
+            del self._grids[next(iter(self._grids))]
+        return grid
+
+    def _put_on_start(self, tracks: Sequence[int], cars: np.ndarray) -> None:
+        for t in tracks:
+            sx, sy, sa = self.tracks[t].spawn
+            self._state[:, self._cars[t]] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
+        self.alive[cars] = True
+        self.score[cars] = 0
+        self.n_alive = int(self.alive.sum())
+        self._obs[cars] = 0.0
+        if self.backend == "numba":
+            p = self._pack
+            fast.sense_cars(cars, self._state, self.params, self.track_index, p.meta,
+                            p.segments, p.cell_start, p.cell_segs, self._obs)
+        else:
+            for t, idx in self._by_track(cars):
+                self._obs[idx, :5] = read_sensors(self.grids[t], self.x[idx], self.y[idx],
+                                                  self.angle[idx])
+
+    def _by_track(self, cars: np.ndarray):
+        """(track index, the cars of ``cars`` on it) for each track with any."""
+        if self.n_tracks == 1:
+            return [(0, cars)]
+        on = self.track_index[cars]
+        return [(t, cars[on == t]) for t in np.unique(on).tolist()]
+
+    # ------------------------------------------------------------------------- the race
 
     def observe(self) -> np.ndarray:
         """(N, 6) float32: the 5 readings in [0, 1], left to right, and speed / max_speed."""
@@ -104,13 +241,14 @@ class World:
 
     @property
     def next_checkpoint(self) -> np.ndarray:
-        """(N,) int: the index of the checkpoint each car must reach next, ``score % K``."""
-        return self.score % len(self.checkpoints)
+        """(N,) int: the index of the checkpoint each car must reach next, ``score % K``
+        (K of the car's own track)."""
+        return self.score % self._k
 
     @property
     def next_checkpoint_distance(self) -> np.ndarray:
         """(N,) px from each car to the checkpoint it must reach next: the score's tie-break."""
-        nxt = self.checkpoints[self.next_checkpoint]
+        nxt = self._pack.checkpoints[self._cp_base + self.next_checkpoint]
         return np.hypot(nxt[:, 0] - self.x, nxt[:, 1] - self.y)
 
     @property
@@ -129,11 +267,10 @@ class World:
         gained = np.empty(self.n_cars, dtype=np.int64)
         crashed = np.empty(self.n_cars, dtype=bool)
         if self.backend == "numba":
-            g = self.grid
-            n_alive = fast.tick(self._state, self.alive, self.score, self.params,
-                                actions, g.segments, g.cell_start,
-                                g.cell_segs, g.meta, self.checkpoints, obs, gained,
-                                crashed)
+            p = self._pack
+            n_alive = fast.tick(self._state, self.alive, self.score, self.params, actions,
+                                self.track_index, p.meta, p.segments, p.cell_start,
+                                p.cell_segs, p.checkpoints, obs, gained, crashed)
             if n_alive < 0:
                 _raise_bad_action(actions, -n_alive - 1)
         else:
@@ -153,17 +290,90 @@ class World:
         throttle = np.clip(actions[:, 1], 0.0, 1.0)
         move_cars(self.x, self.y, self.angle, self.speed, self.alive, steer, throttle,
                   self.params)
-        x, y = self.x[live], self.y[live]
         crashed[:] = False
-        crashed[live] = wall_clearance(self.grid, x, y) < CAR_RADIUS
+        for t, idx in self._by_track(live):
+            crashed[idx] = wall_clearance(self.grids[t], self.x[idx], self.y[idx]) < CAR_RADIUS
         self.alive &= ~crashed
         self.speed[crashed] = 0.0
         reached = self.alive & (self.next_checkpoint_distance < CHECKPOINT_RADIUS)
         self.score += reached
         gained[:] = reached
-        obs[live, :5] = read_sensors(self.grid, x, y, self.angle[live])
+        for t, idx in self._by_track(live):
+            obs[idx, :5] = read_sensors(self.grids[t], self.x[idx], self.y[idx],
+                                        self.angle[idx])
         obs[live, 5] = self.speed[live] / self.params[MAX_SPEED, live]
         return int(self.alive.sum())
+
+
+class TrackView:
+    """The cars of one track of a World, read as a World of that track alone would show
+    them (the arrays are the World's rows of those cars; a contiguous block reads them
+    in place): what a brain's ``finish``, a reward or a renderer of one race reads."""
+
+    def __init__(self, world: World, index: int) -> None:
+        self.world = world
+        self.index = index
+        self.track = world.tracks[index]
+        self.grid = world.grids[index]
+        self.checkpoints = world._checkpoints[index]
+        self._cars = world._cars[index]
+        self.n_cars = len(world._all[self._cars])
+        self.max_ticks = world.max_ticks
+
+    def __getattr__(self, name: str):  # x, y, angle, speed, alive, score, next_checkpoint..
+        if name in _PER_CAR:
+            return getattr(self.world, name)[self._cars]
+        raise AttributeError(name)
+
+    @property
+    def tick(self) -> int:
+        return int(self.world.track_ticks[self.index])
+
+    @property
+    def n_alive(self) -> int:
+        return int(self.alive.sum())
+
+    @property
+    def leader(self) -> int:
+        return int(rank(self.score + self.alive * (10**9), self.next_checkpoint_distance)[0])
+
+    def observe(self) -> np.ndarray:
+        return self.world._obs[self._cars].copy()
+
+
+_PER_CAR = frozenset({"x", "y", "angle", "speed", "alive", "score", "next_checkpoint",
+                      "next_checkpoint_distance", "checkpoint_count"})
+
+
+def _track_list(tracks) -> list:
+    """A Track (anything with walls) as a list of one, else the sequence as a list."""
+    if hasattr(tracks, "walls"):
+        return [tracks]
+    tracks = list(tracks)
+    if not tracks:
+        raise ValueError("a World needs at least one track")
+    return tracks
+
+
+def _track_index(track_index, n_tracks: int, n_cars: int) -> np.ndarray:
+    if track_index is None:
+        if n_cars % n_tracks:
+            raise ValueError(f"{n_cars} cars do not split evenly over {n_tracks} tracks: "
+                             "give track_index")
+        return np.repeat(np.arange(n_tracks), n_cars // n_tracks)
+    index = np.asarray(track_index)
+    if (index.shape != (n_cars,) or index.dtype.kind not in "iu"
+            or (n_cars and not 0 <= index.min() <= index.max() < n_tracks)):
+        raise ValueError(f"track_index must be ({n_cars},) ints in [0, {n_tracks})")
+    return np.ascontiguousarray(index, dtype=np.int64)
+
+
+def _cars_of(track_index: np.ndarray, track: int) -> slice | np.ndarray:
+    """The cars of one track: a slice when they are a contiguous block, else their indices."""
+    cars = np.flatnonzero(track_index == track)
+    if len(cars) and cars[-1] - cars[0] + 1 == len(cars):
+        return slice(int(cars[0]), int(cars[-1]) + 1)
+    return cars if len(cars) else slice(0, 0)
 
 
 def laps(score, k: int):

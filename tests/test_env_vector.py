@@ -343,3 +343,33 @@ def test_stable_baselines3_td3_trains_saves_loads_and_scores_as_racer_eval(tmp_p
 def test_multi_car_env_refuses_a_bad_number_of_cars(n_cars):
     with pytest.raises(EnvArgumentError, match=r"^n_cars = .*allowed: a whole number >= 1"):
         MultiCarEnv(n_cars=n_cars)
+
+
+@pytest.mark.parametrize("reward", ["checkpoints", "paper", "progress"])
+def test_vector_env_steps_every_sub_env_in_one_world_as_n_single_envs(reward):
+    n, seed = 8, 70
+    envs = RaceVectorEnv(num_envs=n, reward=reward, max_ticks=40, crash_penalty=2.0)
+    singles = [RaceEnv(reward=reward, max_ticks=40, crash_penalty=2.0) for _ in range(n)]
+    obs, info = envs.reset(seed=seed)
+    assert envs.world.n_tracks == n and envs.world.n_cars == n  # one World, a track each
+    for i, env in enumerate(singles):
+        single_obs, single_info = env.reset(seed=seed + i)
+        np.testing.assert_array_equal(obs[i], single_obs)
+        assert {k: info[k][i].item() for k in INFO_KEYS} == single_info
+    rng = np.random.default_rng(3)
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(150):
+        actions = rng.uniform([-1, 0], [1, 1], (n, 2)).astype(np.float32)
+        actions[::3] = DONUT  # some crash, the others run out of time
+        obs, rewards, terminated, truncated, info = envs.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:
+                expected, single_info = env.reset()
+                reward_i, term, trunc = 0.0, False, False
+            else:
+                expected, reward_i, term, trunc, single_info = env.step(actions[i])
+            np.testing.assert_array_equal(obs[i], expected)
+            assert (rewards[i], terminated[i], truncated[i]) == (reward_i, term, trunc)
+            assert {k: info[k][i].item() for k in INFO_KEYS} == single_info
+        ended = terminated | truncated
+    assert len({int(s) for s in info["track_seed"]}) == n  # each on its own track

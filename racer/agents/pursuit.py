@@ -69,22 +69,79 @@ class PursuitController:
         return self.act(world.x, world.y, world.angle, world.speed)
 
 
+class PursuitFleet:
+    """The controllers of several tracks driving the cars of a World over them in one call:
+    car i follows the plan of its track, ``track_index[i]``, and gets exactly the actions
+    that controller gives it alone (the plans padded to one length with far-away points)."""
+
+    FAR = 1.0e12
+    """Where the padding points lie (px): never the nearest point of a plan."""
+
+    def __init__(self, controllers: list[PursuitController]) -> None:
+        first = controllers[0]
+        if any((c.params, c.look_ahead) != (first.params, first.look_ahead)
+               for c in controllers):
+            raise ValueError("a fleet's controllers must share car params and look-ahead")
+        self.params, self.look_ahead = first.params, first.look_ahead
+        self.sizes = np.array([len(c.points) for c in controllers])  # (T,) Q of each plan
+        self.points = np.full((len(controllers), self.sizes.max(), 2), self.FAR)
+        self.speed_plan = np.zeros((len(controllers), self.sizes.max()))
+        for t, c in enumerate(controllers):
+            self.points[t, :self.sizes[t]] = c.points
+            self.speed_plan[t, :self.sizes[t]] = c.speed_plan
+
+    def act(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray, speed: np.ndarray,
+            track_index: np.ndarray) -> np.ndarray:
+        """Actions (N, 2), as PursuitController.act for each car on its own track."""
+        p = self.params
+        q = self.sizes[track_index]
+        points = self.points[track_index]  # (N, Q, 2)
+        dx = points[:, :, 0] - x[:, None]
+        dy = points[:, :, 1] - y[:, None]
+        d2 = dx * dx + dy * dy
+        here = d2.argmin(axis=1)
+        ahead = np.rint(self.look_ahead[0] / STEP + self.look_ahead[1] * speed / STEP)
+        target = self.points[track_index, (here + ahead.astype(np.int64)) % q]
+        bearing = np.degrees(np.arctan2(target[:, 1] - y, target[:, 0] - x))
+        error = (bearing - angle + 180.0) % 360.0 - 180.0
+        steer = np.clip(error / p.rotation_speed, -1.0, 1.0)
+        plan = (here + np.rint(speed / STEP).astype(np.int64) + 1) % q
+        limit = self.speed_plan[track_index, plan]
+        throttle = np.clip((limit / p.friction - speed) / p.acceleration, 0.0, 1.0)
+        return np.stack([steer, throttle], axis=1)
+
+    def act_world(self, world) -> np.ndarray:
+        """Actions (N, 2) for the cars of a World over several tracks."""
+        return self.act(world.x, world.y, world.angle, world.speed, world.track_index)
+
+
 class PursuitBrain(Brain):
     """The pursuit controller as a brain: it reads the world's state, not the sensors, so it
-    plans afresh on each track it starts on."""
+    plans afresh on each track it starts on; on a World over several tracks it plans each
+    of them and drives every car in one call (PursuitFleet)."""
 
     def __init__(self, n_cars: int = 1, params: CarParams | None = None) -> None:
         self.n_cars = n_cars
         self.params = params or CarParams()
-        self._controller: PursuitController | None = None
-        self._track = None
+        self._controller: PursuitController | PursuitFleet | None = None
+        self._tracks: list = []
+        self._plans: dict[int, tuple[object, PursuitController]] = {}  # id(track) -> plan
         self._world = None
 
     def start(self, world) -> None:
         # A world is reused from race to race: compare tracks, not worlds.
-        if self._controller is None or self._track is not world.track:
-            self._controller = PursuitController(world.track, self.params)
-            self._track = world.track
+        tracks = list(getattr(world, "tracks", None) or [world.track])
+        if (self._controller is None or len(tracks) != len(self._tracks)
+                or any(a is not b for a, b in zip(tracks, self._tracks, strict=True))):
+            plans = {}
+            for track in tracks:
+                known = self._plans.get(id(track))
+                if id(track) not in plans:
+                    plans[id(track)] = (track, known[1] if known and known[0] is track
+                                        else PursuitController(track, self.params))
+            controllers = [plans[id(track)][1] for track in tracks]
+            self._controller = controllers[0] if len(plans) == 1 else PursuitFleet(controllers)
+            self._plans, self._tracks = plans, tracks
         self._world = world
 
     def act(self, obs: np.ndarray) -> np.ndarray:

@@ -1,6 +1,8 @@
 """The whole tick compiled with numba: physics, crash, scoring and rays for N cars in one
-call. It mirrors the numpy path (physics.py, sensors.py, world.py) operation for operation;
-the tests hold the two to 1e-9 over full rollouts. RACER_NO_NUMBA=1 turns it off."""
+call, the cars of every track of a World together (each car reads its own track's grid and
+checkpoints, car/pack.py). It mirrors the numpy path (physics.py, sensors.py, world.py)
+operation for operation; the tests hold the two to 1e-9 over full rollouts.
+RACER_NO_NUMBA=1 turns it off."""
 
 from __future__ import annotations
 
@@ -36,16 +38,20 @@ _RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
 _MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 
 
-ORIGIN_X, ORIGIN_Y, CELL, NX, NY = range(5)
-"""Entries of the grid's numbers as the compiled tick takes them (WallGrid.meta)."""
+ORIGIN_X, ORIGIN_Y, CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT = range(8)
+"""Entries of a track's numbers as the compiled tick takes them: a grid's (WallGrid.meta,
+the first five) and, in a TrackPack's meta rows, where its cells and checkpoints begin in
+the packed arrays and how many checkpoints it has."""
+META_SIZE = 8
 
 
-def _cell_range(x, y, cell_start, grid):  # pragma: no cover - runs compiled
-    """The slice of cell_segs listing the segments near (x, y); grid: WallGrid.meta."""
+def _cell_range(x, y, cell_start, grid, base):  # pragma: no cover - runs compiled
+    """The slice of cell_segs listing the segments near (x, y); grid: WallGrid.meta or a
+    TrackPack meta row; base: the index of the grid's cell 0 in cell_start."""
     nx, ny = int(grid[NX]), int(grid[NY])
     cx = min(max(int((x - grid[ORIGIN_X]) / grid[CELL]), 0), nx - 1)
     cy = min(max(int((y - grid[ORIGIN_Y]) / grid[CELL]), 0), ny - 1)
-    c = cy * nx + cx
+    c = base + cy * nx + cx
     return cell_start[c], cell_start[c + 1]
 
 
@@ -93,24 +99,38 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
 
 
 def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma: no cover
-    """obs (N, 6) for every car where it stands: readings and speed / max_speed."""
+    """obs (N, 6) for every car where it stands, on one grid (WallGrid's arrays and meta):
+    readings and speed / max_speed."""
     scratch = np.empty((3, _RAYS.shape[0]))
     for i in range(state.shape[1]):
         x, y = state[0, i], state[1, i]
-        first, last = _cell_range(x, y, cell_start, grid)
+        first, last = _cell_range(x, y, cell_start, grid, 0)
         _scan(i, x, y, state[2, i] * _DEG, first, last, segments, cell_segs, obs, scratch)
         obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
 
 
-def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs, grid,
-          checkpoints, obs, gained, crashed):  # pragma: no cover - runs compiled
-    """One tick in place. Returns -(row + 1) for the first non-finite action row (nothing
-    changed then), else the number of cars alive after the tick."""
+def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, cell_segs,
+                obs):  # pragma: no cover - runs compiled
+    """obs[i] for the cars i in ``cars`` where they stand, each on its own track (a
+    TrackPack's arrays; tracks: its meta)."""
+    scratch = np.empty((3, _RAYS.shape[0]))
+    for i in cars:
+        grid = tracks[track_index[i]]
+        x, y = state[0, i], state[1, i]
+        first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
+        _scan(i, x, y, state[2, i] * _DEG, first, last, segments, cell_segs, obs, scratch)
+        obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
+
+
+def _tick(state, alive, score, params, actions, track_index, tracks, segments, cell_start,
+          cell_segs, checkpoints, obs, gained, crashed):  # pragma: no cover - runs compiled
+    """One tick in place, every car on its own track (a TrackPack's arrays; tracks: its
+    meta). Returns -(row + 1) for the first non-finite action row (nothing changed then),
+    else the number of cars alive after the tick."""
     n = alive.shape[0]
     for i in range(n):
         if not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
             return -(i + 1)
-    k_count = checkpoints.shape[0]
     scratch = np.empty((3, _RAYS.shape[0]))
     n_alive = 0
     for i in range(n):
@@ -127,7 +147,8 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
         x = state[0, i] + speed * math.cos(rad)
         y = state[1, i] + speed * math.sin(rad)
 
-        first, last = _cell_range(x, y, cell_start, grid)
+        grid = tracks[track_index[i]]
+        first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
 
         clearance = _scan(i, x, y, rad, first, last, segments, cell_segs, obs,
                           scratch)
@@ -137,7 +158,8 @@ def _tick(state, alive, score, params, actions, segments, cell_start, cell_segs,
             speed = 0.0
         else:
             n_alive += 1
-            nxt = score[i] % k_count  # the spawn's checkpoint first, as World has it
+            # the spawn's checkpoint first, as World has it: next is score % K
+            nxt = int(grid[CP_BASE]) + score[i] % int(grid[CP_COUNT])
             qx, qy = checkpoints[nxt, 0] - x, checkpoints[nxt, 1] - y
             if math.sqrt(qx * qx + qy * qy) < CHECKPOINT_RADIUS:
                 score[i] += 1
@@ -152,9 +174,10 @@ if AVAILABLE:
     _cell_range = _compile(_cell_range)
     _scan = _compile(_scan)
     sense = _compile(_sense)
+    sense_cars = _compile(_sense_cars)
     tick = _compile(_tick)
 else:
-    sense = tick = None
+    sense = sense_cars = tick = None
 
 
 def _grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover

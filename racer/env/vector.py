@@ -1,7 +1,9 @@
-"""RaceVectorEnv: N cars, each on its own track, stepped in one call; what
-``gymnasium.make_vec("racer/Race-v0", num_envs=N)`` returns. It behaves as gymnasium's
-``SyncVectorEnv`` of N RaceEnvs does (a test holds the two equal in every autoreset mode),
-without the N Env objects and their wrappers."""
+"""RaceVectorEnv: N cars, each on its own track, all in one World over the N tracks and
+stepped in one compiled call; what ``gymnasium.make_vec("racer/Race-v0", num_envs=N)``
+returns. It behaves as gymnasium's ``SyncVectorEnv`` of N RaceEnvs does (a test holds the
+two equal in every autoreset mode), without the N Env objects, their wrappers and their N
+Worlds: a sub-env's reset puts its car back on the start of its own track, or of a new one,
+while the others race on (``World.reset_tracks``)."""
 
 from __future__ import annotations
 
@@ -13,12 +15,12 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from racer.car.params import OBS_SIZE, CarParams
+from racer.car.params import CarParams
+from racer.env.batch import CentreLines, batched, car_infos
 from racer.env.race import (
     TRAIN_START,
     TRAIN_TRACKS,
     EnvArgumentError,
-    Race,
     ResetNeeded,
     action_space,
     check_arguments,
@@ -28,8 +30,9 @@ from racer.env.race import (
     whole,
 )
 from racer.errors import ActionError
-from racer.track import Track
-from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, World, as_actions
+from racer.reward import shaped_reward
+from racer.track import Track, generate_track
+from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, TrackView, World, as_actions
 
 AUTORESET_MODES = {**{mode.value: mode for mode in AutoresetMode},
                    **{mode.name.lower(): mode for mode in AutoresetMode}}
@@ -41,7 +44,8 @@ class RaceVectorEnv(VectorEnv):
     """N independent :class:`racer.env.RaceEnv` races, each car on its own track, stepped
     in one call: actions (N, 2) -> observations (N, 6) float32, rewards (N,) float64,
     terminations and truncations (N,) bool, infos (RaceEnv's keys as (N,) arrays, each
-    with its ``_key`` mask).
+    with its ``_key`` mask). The N cars are car i of one World over the N tracks
+    (``world``; ``worlds[i]``: sub-env i's race as a World of its own track shows it).
 
     Arguments are RaceEnv's, plus:
 
@@ -105,17 +109,27 @@ class RaceVectorEnv(VectorEnv):
         self.max_ticks = int(max_ticks)
         self.car = params
         self.tracks = tracks
-        self.races = [Race(reward, tracks, fixed, self.max_ticks, params, float(crash_penalty))
-                      for _ in range(self.num_envs)]
+        self.fixed_track = fixed
+        self.crash_penalty = float(crash_penalty)
+        self.world: World | None = None
+        """The World of every sub-env's car (car i, alone on track i); None before the first
+        reset."""
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
-        self._obs = np.zeros((self.num_envs, OBS_SIZE), dtype=np.float32)  # (N, 6)
+        self._seeds = np.zeros(self.num_envs, dtype=np.int64)  # (N,) of each one's track
+        """The seed of the track each sub-env races: int64, or object where one has none."""
+        self._generated: list[int | None] = [None] * self.num_envs  # its seed, if generated
+        self._lines = CentreLines(self.num_envs) if reward == "progress" else None
+        self._position = np.zeros(self.num_envs)  # (N,) px along the line (progress)
+        self._started = np.zeros(self.num_envs, dtype=bool)  # (N,) reset at least once
         self._ended = np.zeros(self.num_envs, dtype=bool)  # (N,) ended, not reset since
         self._renderer: Any = None
 
     @property
-    def worlds(self) -> list[World | None]:
-        """The World of each sub-env (None before the first reset)."""
-        return [race.world for race in self.races]
+    def worlds(self) -> list[TrackView | None]:
+        """Each sub-env's race as a World of its own track would show it (None before its
+        first reset): ``world.track_view(i)``."""
+        return [self.world.track_view(i) if started else None
+                for i, started in enumerate(self._started.tolist())]
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -136,14 +150,14 @@ class RaceVectorEnv(VectorEnv):
             if len(seeds) != n:
                 raise EnvArgumentError(f"seed: {len(seeds)} seeds; allowed: None, an int or "
                                        f"{n} seeds, one a sub-env")
-        infos: dict[str, Any] = {}
-        for i in np.flatnonzero(mask).tolist():
+        envs = np.flatnonzero(mask)
+        for i in envs.tolist():
             if seeds[i] is not None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
-            self._obs[i], info = self.races[i].reset(self._rng(i), choice)
-            infos = self._add_info(infos, info, i)
+        obs = self._restart(envs, choice)
         self._ended[mask] = False
-        return self._obs.copy(), infos
+        infos = self._infos(envs, np.zeros(len(envs), dtype=np.int64))
+        return obs, batched(infos, None if len(envs) == n else envs, n)
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
@@ -158,24 +172,36 @@ class RaceVectorEnv(VectorEnv):
             raise ResetNeeded(f"sub-envs {np.flatnonzero(self._ended).tolist()} have ended "
                               "and autoreset_mode is disabled: reset them "
                               "(reset(options={'reset_mask': mask})) before step()")
-        rewards = np.zeros(n, dtype=np.float64)
-        terminated = np.zeros(n, dtype=bool)
-        truncated = np.zeros(n, dtype=bool)
-        infos: dict[str, Any] = {}
-        for i, race in enumerate(self.races):
-            if mode == AutoresetMode.NEXT_STEP and self._ended[i]:
-                self._obs[i], info = race.reset(self._rng(i))
-            else:
-                self._obs[i], rewards[i], terminated[i], truncated[i], info = race.step(
-                    actions[i])
-                if mode == AutoresetMode.SAME_STEP and (terminated[i] or truncated[i]):
-                    final = {"final_obs": self._obs[i].copy(), "final_info": info}
-                    infos = self._add_info(infos, final, i)
-                    self._obs[i], info = race.reset(self._rng(i))
-            infos = self._add_info(infos, info, i)
+        if not self._started.all():
+            raise ResetNeeded("call reset() before step()")
+        # NEXT_STEP: an ended sub-env resets now instead of stepping (its action ignored);
+        # its car steps with the others (one call for all), and that step is thrown away.
+        waiting = self._ended if mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
+        result = self.world.step(actions)
+        rewards = self._rewards(result)
+        terminated = result.crashed.copy()
+        truncated = (self.world.track_ticks >= self.max_ticks) & ~terminated
+        rewards[waiting] = 0.0
+        terminated[waiting] = truncated[waiting] = False
+        obs, infos, restart = result.obs, {}, np.flatnonzero(waiting)
+        if mode == AutoresetMode.SAME_STEP:
+            restart = np.flatnonzero(terminated | truncated)
+            if len(restart):
+                final_obs = np.full(n, None, dtype=object)
+                final_obs[restart] = list(obs[restart])
+                ended = np.zeros(n, dtype=bool)
+                ended[restart] = True
+                final = batched(self._infos(restart, result.gained[restart]), restart, n)
+                infos = {"final_obs": final_obs, "_final_obs": ended, "final_info": final,
+                         "_final_info": ended.copy()}
+        gained = result.gained.copy()
+        if len(restart):
+            obs = self._restart(restart, None)
+            gained[restart] = 0  # the info of a reset, as RaceEnv's reset gives it
+        infos = batched(self._infos(None, gained), None, n, infos)
         if mode != AutoresetMode.SAME_STEP:
             self._ended = terminated | truncated
-        return self._obs.copy(), rewards, terminated, truncated, infos
+        return obs, rewards, terminated, truncated, infos
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """``"rgb_array"``: one frame (400, 640, 3) uint8 per sub-env; else None."""
@@ -197,3 +223,61 @@ class RaceVectorEnv(VectorEnv):
         if self._rngs[i] is None:
             self._rngs[i] = seeding.np_random()[0]
         return self._rngs[i]
+
+    def _choose(self, i: int, choice: Track | int | None) -> tuple[Track, int | None]:
+        """Sub-env i's next track and its seed, as RaceEnv chooses them: the one ``choice``
+        names (a Track or a seed), else the fixed track, else one drawn from the training
+        set with the sub-env's generator; a seed drawn again reuses its track."""
+        if choice is None and self.fixed_track is not None:
+            choice = self.fixed_track
+        if isinstance(choice, Track):
+            self._generated[i] = None
+            return choice, choice.seed
+        seed = self.tracks.draw(self._rng(i)) if choice is None else choice
+        same = self.world is not None and seed == self._generated[i]
+        self._generated[i] = seed
+        return (self.world.tracks[i] if same else generate_track(seed)), seed
+
+    def _restart(self, envs: np.ndarray, choice: Track | int | None) -> np.ndarray:
+        """Put the cars of sub-envs ``envs`` on the start of their next tracks; the
+        observation (N, 6)."""
+        chosen = [self._choose(i, choice) for i in envs.tolist()]
+        tracks = [track for track, _ in chosen]
+        for i, (_, seed) in zip(envs.tolist(), chosen, strict=True):
+            if seed is None and self._seeds.dtype != object:
+                self._seeds = self._seeds.astype(object)
+            self._seeds[i] = seed
+        if self.world is None:  # the first reset: sub-envs not reset yet wait on a track
+            every = [tracks[0]] * self.num_envs
+            for i, track in zip(envs.tolist(), tracks, strict=True):
+                every[i] = track
+            self.world = World(every, self.num_envs, self.car, max_ticks=self.max_ticks)
+            obs = self.world.observe()
+        else:
+            obs = self.world.reset_tracks(envs, tracks)
+        self._started[envs] = True
+        if self._lines is not None:
+            for i, track in zip(envs.tolist(), tracks, strict=True):
+                self._lines.set(i, track)
+            w = self.world
+            self._position[envs] = self._lines.position(envs, w.x[envs], w.y[envs])
+        return obs
+
+    def _rewards(self, result) -> np.ndarray:
+        """(N,) float64: every car's reward of this tick (RaceEnv's, racer.reward)."""
+        progress = None
+        if self._lines is not None:
+            envs, w = np.arange(self.num_envs), self.world
+            position = self._lines.position(envs, w.x, w.y)
+            progress = self._lines.gained(envs, self._position, position)
+            self._position = position
+        return shaped_reward(self.reward_kind, result.obs, progress, result.gained,
+                             result.crashed, self.crash_penalty, self.car.top_speed
+                             ).astype(np.float64)
+
+    def _infos(self, envs: np.ndarray | None, gained: np.ndarray) -> dict[str, np.ndarray]:
+        """RaceEnv's infos of sub-envs ``envs`` (None: all), racer.env.batch.car_infos."""
+        every = slice(None) if envs is None else envs
+        return car_infos(self.world, envs, gained, self.world.track_ticks[every],
+                         self._seeds[every].copy())
+

@@ -1,5 +1,6 @@
 """`racer eval`: one car, 30 s, on each of N tracks that training never saw; and validation,
-the same scoring on a fixed set of other tracks while a run trains."""
+the same scoring on a fixed set of other tracks while a run trains. All the tracks race at
+once, one car on each, in one World."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from collections.abc import Iterable
 import numpy as np
 
 from racer.agents.base import Brain
+from racer.agents.network import NetworkBrain
+from racer.agents.pursuit import PursuitBrain
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
 from racer.world import EPISODE_TICKS, World
@@ -27,32 +30,52 @@ def evaluation_tracks(n: int, seed: int = 0) -> list[Track]:
 
 def evaluate(brain: Brain, tracks: Iterable[Track], max_ticks: int = EPISODE_TICKS) -> dict:
     """Drive ``brain`` (one car) on each track for max_ticks; the checkpoints it reached.
+    Every track races at once, in one World of one car per track: a car drives there as it
+    would alone, so the scores are those of one track after another.
 
     Returns mean, median, min, max (checkpoints), lap_share (tracks with a full lap),
     crash_share, tracks, and the per-track scores."""
-    scores, laps, crashes = [], [], []
-    for track in tracks:
-        world = World(track, 1, brain.params, max_ticks=max_ticks)
-        brain.start(world)
-        obs = world.observe()
-        done = False
-        while not done:
-            obs, _, _, done = world.step(brain.act(obs))
-        score = int(world.score[0])
-        scores.append(score)
-        laps.append(world_laps(score, len(track.checkpoints)) >= 1)
-        crashes.append(not world.alive[0])
+    tracks = list(tracks)
+    world = World(tracks, len(tracks), brain.params, max_ticks=max_ticks)
+    act = _one_car_each(brain, len(tracks))
+    brain.start(world)
+    obs = world.observe()
+    done = False
+    while not done:
+        obs, _, _, done = world.step(act(obs, world.alive))
+    scores = world.score.tolist()
     values = np.array(scores, dtype=float)
     return {
         "mean": float(values.mean()),
         "median": float(np.median(values)),
         "min": int(values.min()),
         "max": int(values.max()),
-        "lap_share": float(np.mean(laps)),
-        "crash_share": float(np.mean(crashes)),
+        "lap_share": float(np.mean(world_laps(world.score, world.checkpoint_count) >= 1)),
+        "crash_share": float(np.mean(~world.alive)),
         "tracks": len(scores),
         "scores": scores,
     }
+
+
+def _one_car_each(brain: Brain, n: int):
+    """act(obs (n, 6), alive (n,)) -> actions (n, 2) of ``brain`` driving one car on each of
+    n tracks, each row what the brain does for that car alone. A network is copied once per
+    track and runs in one call (its forward is row by row); the pursuit driver reads the
+    world, each car on its track's plan; any other brain (a TD3 actor's float32 matmul rounds
+    a batch differently from one row) acts row by row, on the cars still racing."""
+    if isinstance(brain, NetworkBrain) and len(brain.networks) == 1:
+        fleet = NetworkBrain(brain.networks, brain.params, n_cars=n)
+        return lambda obs, alive: fleet.act(obs)
+    if isinstance(brain, PursuitBrain):
+        return lambda obs, alive: brain.act(obs)
+
+    def row_by_row(obs: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        actions = np.zeros((n, 2))
+        for i in np.flatnonzero(alive).tolist():
+            actions[i] = brain.act(obs[i:i + 1])[0]
+        return actions
+
+    return row_by_row
 
 
 class Validation:

@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from racer.agents.base import Brain
+from racer.car.params import CarParams
 from racer.errors import ActionError, RacerError
 from racer.track import Track, generate_track
 from racer.training.history import History
@@ -46,12 +47,19 @@ class Session:
     start_index: the first generation's index (a resumed run starts past 0), and history
     the rows before it. validation: scores the model now and then (training/evaluate.py)
     into the row's val_mean.
+
+    parallel_rounds: a brain that races several rounds (tracks) a generation and can race
+    them at once (``brain.parallel_rounds``, the EA) races them in one World over all its
+    tracks, ``rounds * n_cars`` cars, and finishes them one by one, in order, on each
+    round's cars (``World.track_view``): the same rows and models as rounds one after
+    another, in fewer ticks. Headless training turns it on; the window, which shows one
+    track at a time (``world``, ``round``), leaves it off.
     """
 
     def __init__(self, brain: Brain, seed: int = 0, *, track: Track | None = None,
                  max_ticks: int = EPISODE_TICKS, start_index: int = 0,
                  history: History | None = None, backend: str = "auto",
-                 validation=None) -> None:
+                 validation=None, parallel_rounds: bool = False) -> None:
         self.brain = brain
         self.validation = validation
         self.seed = seed
@@ -59,15 +67,27 @@ class Session:
         self.index = start_index
         self.history = (History(history_columns(brain, validation is not None))
                         if history is None else history)
+        self.parallel = (parallel_rounds and brain.rounds > 1
+                         and getattr(brain, "parallel_rounds", False))
+        """Whether the rounds of a generation race at once."""
         self._next_track: Track | None = self.track_for(start_index)
-        self.world = World(self._next_track, brain.n_cars, brain.params, max_ticks=max_ticks,
-                           backend=backend)
+        self._tracks: list[Track] | None = None  # the tracks of the generation racing
+        if self.parallel:
+            self._tracks = self._round_tracks()
+            n, params = brain.n_cars * brain.rounds, _repeated(brain.params, brain.rounds)
+            self.world = World(self._tracks, n, params, max_ticks=max_ticks, backend=backend)
+        else:
+            self.world = World(self._next_track, brain.n_cars, brain.params,
+                               max_ticks=max_ticks, backend=backend)
         self._obs: np.ndarray | None = None
         self.last_actions: np.ndarray | None = None
         """The actions (N, 2) of the latest tick, for the window's debug view."""
         self.round = 0
         """Round of the current generation: a brain may race several tracks per generation."""
         self._rounds: list[dict] = []
+        self._wall_s = 0.0  # the generation's, over its rounds finished
+        self._car_steps = 0
+        self._round_steps = 0  # the round's (a restarted round's are dropped)
         self.races: list[dict] = []
         """Every race (round) finished: its track's seed (None for a file's without one),
         the best and the mean score of its cars (``racer play --headless --json``)."""
@@ -77,9 +97,16 @@ class Session:
 
     def restart(self, track: Track | None = None) -> None:
         """Start the current generation's round over, on ``track`` when given (the window's
-        "new track" key); the cars' progress in this round is dropped."""
+        "new track" key); the cars' progress in this round is dropped. (Parallel rounds:
+        every round over, the first on ``track``.)"""
         self._next_track = track
+        self._tracks = None
         self._obs = None
+
+    def _round_tracks(self) -> list[Track]:
+        """The tracks of every round of the current generation (parallel rounds)."""
+        first = self._next_track or self.track_for(self.index, 0)
+        return [first] + [self.track_for(self.index, r) for r in range(1, self.brain.rounds)]
 
     @property
     def begun(self) -> bool:
@@ -111,9 +138,12 @@ class Session:
                 "learning rates (td3.actor_lr, td3.critic_lr) or its mutation_rate") from None
         self.last_actions = actions
         self.brain.observe(obs, actions, result)
-        self._car_steps += live
+        self._round_steps += live
         self._obs = result.obs
-        return self._end() if result.done else None
+        if not result.done:
+            return None
+        return self._end(self._finish_rounds() if self.parallel else
+                         self._finish_round(self.world))
 
     def run(self, n: int, on_row: Callable[[dict], None] | None = None,
             should_stop: Callable[[], bool] = lambda: False) -> list[dict]:
@@ -129,31 +159,50 @@ class Session:
         return rows
 
     def _begin(self) -> None:
-        track = self._next_track or self.track_for(self.index, self.round)
-        self._next_track = None
-        # The same track again (a fixed one): keep the world's wall grid.
-        self._obs = self.world.reset(None if track is self.world.track else track)
+        if self.parallel:
+            tracks = self._tracks or self._round_tracks()
+            self._next_track = self._tracks = None
+            self._obs = self.world.reset(tracks)  # a track it already holds keeps its grid
+        else:
+            track = self._next_track or self.track_for(self.index, self.round)
+            self._next_track = None
+            # The same track again (a fixed one): keep the world's wall grid.
+            self._obs = self.world.reset(None if track is self.world.track else track)
         self.brain.start(self.world)
         self._started = time.perf_counter()
-        self._car_steps = 0
+        self._round_steps = 0
 
-    def _end(self) -> dict | None:
-        world = self.world
+    def _finish_round(self, world) -> dict | None:
+        """The brain's finish() of one round raced on ``world`` (the World or, for parallel
+        rounds, one round's view of it), and the round's record."""
         extra = self.brain.finish(world)  # its time counts: breeding, TD3's updates
         self._rounds.append({
             "score": world.score.copy(),
             "alive": int(world.alive.sum()),
-            "wall_s": time.perf_counter() - self._started,
-            "car_steps": self._car_steps,
             "track_seed": -1 if self.fixed_track else world.track.seed,
         })
         self.races.append({"track_seed": world.track.seed, "max": int(world.score.max()),
                            "mean": round(float(world.score.mean()), 3)})
+        return extra
+
+    def _finish_rounds(self) -> dict | None:
+        """Parallel rounds: finish() each round on its cars, in order, as one after another."""
+        extra = None
+        for r in range(self.brain.rounds):
+            extra = self._finish_round(self.world.track_view(r))
+        return extra
+
+    def _end(self, extra: dict | None) -> dict | None:
+        """A round has ended (all of them, for parallel rounds) and the brain has finished it
+        (``extra``): the history row when the generation is over too, else None."""
+        self._wall_s += time.perf_counter() - self._started
+        self._car_steps += self._round_steps
         self._obs = None
         if extra is None:  # the brain races another track before this generation ends
             self.round += 1
             return None
         rounds, self._rounds, self.round = self._rounds, [], 0
+        wall_s, car_steps, self._wall_s, self._car_steps = self._wall_s, self._car_steps, 0.0, 0
         # A car's score over several rounds is its mean score per round.
         score = np.mean([r["score"] for r in rounds], axis=0)
         row = {
@@ -161,8 +210,8 @@ class Session:
             "max": float(score.max()) if len(rounds) > 1 else int(score.max()),
             "mean": float(score.mean()),
             "alive": rounds[-1]["alive"],
-            "wall_s": sum(r["wall_s"] for r in rounds),
-            "car_steps": sum(r["car_steps"] for r in rounds),
+            "wall_s": wall_s,
+            "car_steps": car_steps,
             "track_seed": rounds[0]["track_seed"],
         }
         row.update(extra)
@@ -171,6 +220,12 @@ class Session:
         self.history.append(row)
         self.index += 1
         return row
+
+
+def _repeated(params, k: int):
+    """A brain's car params for k rounds of its cars at once: one CarParams, or its list k
+    times over."""
+    return params if params is None or isinstance(params, CarParams) else list(params) * k
 
 
 def _diverged(actions) -> bool:

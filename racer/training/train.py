@@ -98,7 +98,7 @@ def _ready(config: Config, brain, run_dir: RunDir, history, track: Track | None,
                   if validates else None)
     session = Session(brain, config.run.seed, track=track, max_ticks=config.run.max_ticks,
                       start_index=start_index, history=history,
-                      validation=validation)
+                      validation=validation, parallel_rounds=True)
     return Run(session, run_dir, getattr(config.run, kind.runs_key), kind.unit)
 
 

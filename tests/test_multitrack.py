@@ -1,0 +1,139 @@
+"""One World over several tracks: every car drives exactly as it would in a World of its own
+track (cars never interact), the compiled tick and the numpy reference agree to 1e-9 on it,
+and the tracks of some cars can be put back on the start, or swapped, while others race."""
+
+import numpy as np
+import pytest
+from conftest import corridor
+
+from racer.agents.mlp import MLPPopulation
+from racer.agents.pursuit import PursuitController
+from racer.car import fast
+from racer.track import generate_track
+from racer.world import EPISODE_TICKS, World
+
+SEEDS = (0, 3, 7)
+"""Tracks of different sizes: different checkpoint counts, wall counts and grids."""
+
+
+def trace(world: World, cars=slice(None)) -> list[np.ndarray]:
+    return [world.x[cars], world.y[cars], world.angle[cars], world.speed[cars],
+            world.score[cars], world.alive[cars], world.next_checkpoint[cars],
+            world.next_checkpoint_distance[cars]]
+
+
+def assert_same(a: list[np.ndarray], b: list[np.ndarray]) -> None:
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x, y)
+
+
+def test_each_car_drives_as_in_a_world_of_its_own_track(backend):
+    tracks = [generate_track(s) for s in SEEDS]
+    assert len({len(t.checkpoints) for t in tracks}) > 1  # K differs per track
+    n = 6  # cars per track
+    together = World(tracks, n * len(tracks), backend=backend)
+    alone = [World(t, n, backend=backend) for t in tracks]
+    brains = MLPPopulation.random(np.random.default_rng(1), n * len(tracks))
+    assert np.array_equal(together.observe(), np.concatenate([w.observe() for w in alone]))
+    obs = together.observe()
+    for _ in range(EPISODE_TICKS):
+        actions = brains.act(obs)
+        result = together.step(actions)
+        parts = [w.step(actions[i * n:(i + 1) * n]) for i, w in enumerate(alone)]
+        for i, (w, part) in enumerate(zip(alone, parts, strict=True)):
+            cars = slice(i * n, (i + 1) * n)
+            assert_same(trace(together, cars), trace(w))
+            assert np.array_equal(result.obs[cars], part.obs)
+            assert np.array_equal(result.gained[cars], part.gained)
+            assert np.array_equal(result.crashed[cars], part.crashed)
+        assert result.done == all(p.done for p in parts)
+        obs = result.obs
+        if result.done:
+            break
+    assert together.score.max() > 1  # they drove somewhere
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_numba_and_numpy_agree_on_several_tracks_at_every_tick():
+    tracks = [generate_track(s) for s in SEEDS]
+    # cars interleaved over the tracks, not in blocks
+    index = np.arange(18) % 3
+    worlds = [World(tracks, 18, track_index=index, backend=b) for b in ("numpy", "numba")]
+    drivers = [PursuitController(t, corner_margin=1.5) for t in tracks]
+    wobble = np.random.default_rng(0).uniform(0.8, 1.0, (18, 2))
+    for _ in range(EPISODE_TICKS):
+        a = worlds[0]
+        actions = np.empty((18, 2))
+        for t, driver in enumerate(drivers):
+            cars = np.flatnonzero(index == t)
+            actions[cars] = driver.act(a.x[cars], a.y[cars], a.angle[cars], a.speed[cars])
+        actions *= wobble
+        results = [w.step(actions) for w in worlds]
+        b = worlds[1]
+        for name in ("x", "y", "angle", "speed"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(results[0].obs, results[1].obs, rtol=0, atol=1e-6)
+        assert np.array_equal(a.alive, b.alive) and np.array_equal(a.score, b.score)
+        assert np.array_equal(results[0].gained, results[1].gained)
+        assert np.array_equal(results[0].crashed, results[1].crashed)
+    assert a.score.min() > 30 and not a.alive.all()  # far round, some crashed
+
+
+def test_reset_tracks_restarts_only_those_cars_on_their_new_track(backend):
+    tracks = [generate_track(s) for s in SEEDS]
+    world = World(tracks, 6, backend=backend)  # 2 cars per track
+    full = np.tile([0.0, 1.0], (6, 1))
+    for _ in range(30):
+        world.step(full)
+    before = trace(world, slice(0, 4))
+    new = generate_track(11)
+    obs = world.reset_tracks([2], [new])
+    assert world.tracks[2] is new and world.tick == 30
+    assert world.track_ticks.tolist() == [30, 30, 0]
+    assert_same(trace(world, slice(0, 4)), before)
+    fresh = World(new, 2, backend=backend)
+    assert_same(trace(world, slice(4, 6)), trace(fresh))
+    assert np.array_equal(obs[4:], fresh.observe())
+    for _ in range(20):
+        world.step(full)
+        fresh.step(full[:2])
+    assert_same(trace(world, slice(4, 6)), trace(fresh))
+    assert world.track_view(2).tick == fresh.tick == 20
+    view = world.track_view(2)
+    assert view.track is new and view.n_cars == 2
+    assert np.array_equal(view.score, fresh.score)
+    assert np.array_equal(view.observe(), fresh.observe())
+    with pytest.raises(AttributeError, match="races 3 tracks"):
+        world.track  # noqa: B018
+
+
+def test_reset_puts_every_track_back_or_onto_new_ones(backend):
+    world = World([generate_track(1), generate_track(2)], 4, backend=backend)
+    first = world.observe()
+    for _ in range(25):
+        world.step(np.tile([0.2, 1.0], (4, 1)))
+    assert np.array_equal(world.reset(), first) and world.tick == 0
+    one = generate_track(5)
+    world.reset(one)  # one track for every car
+    assert world.track is one and world.checkpoints.shape == one.checkpoints.shape
+    assert np.array_equal(world.observe(), World(one, 4, backend=backend).observe())
+
+
+def test_a_track_larger_than_its_slot_is_packed_again():
+    small, big = corridor(), generate_track(4)
+    world = World([small, small], 2)
+    world.reset_tracks([1], [big])  # the corridor's region cannot hold a generated track
+    assert np.array_equal(world.observe()[1], World(big, 1).observe()[0])
+    assert np.array_equal(world.observe()[0], World(small, 1).observe()[0])
+
+
+def test_track_index_is_checked():
+    tracks = [generate_track(0), generate_track(1)]
+    with pytest.raises(ValueError, match="do not split evenly"):
+        World(tracks, 3)
+    with pytest.raises(ValueError, match=r"track_index must be \(3,\) ints in \[0, 2\)"):
+        World(tracks, 3, track_index=[0, 1, 2])
+    world = World(tracks, 3, track_index=[1, 0, 1])
+    assert world.checkpoint_count.tolist() == [len(tracks[1].checkpoints),
+                                               len(tracks[0].checkpoints),
+                                               len(tracks[1].checkpoints)]
