@@ -81,3 +81,29 @@ def test_a_brain_whose_actions_turn_nan_is_reported_as_diverged_training():
 
     with pytest.raises(RacerError, match="training diverged at generation or episode 0"):
         Session(Diverging(), seed=0).run(1)
+
+
+def test_td3_s_owed_updates_in_slices_give_the_same_run_as_all_at_once(monkeypatch):
+    """The window spreads an episode's owed updates over frames (a slice a tick() call);
+    headless, one call does them all: the same rows and the same actor."""
+    from racer.agents import registry
+    from racer.config import load_config
+    from racer.training import session as session_module
+
+    def run(slice_s: float):
+        monkeypatch.setattr(session_module, "FINISH_SLICE", slice_s)
+        config = load_config("td3").with_overrides("run", seed=5).with_overrides(
+            "td3", learning_starts=64, batch_size=64, min_episode_updates=300)
+        brain = registry.build(config)
+        session = Session(brain, 5)
+        calls = 0
+        while len(session.history) < 4:
+            session.tick()
+            calls += 1
+        rows = [{k: v for k, v in r.items() if k != "wall_s"} for r in session.history.rows]
+        return rows, brain.learner.actor.params.copy(), calls
+
+    sliced, actor_sliced, calls_sliced = run(0.0)  # one update a call
+    whole, actor_whole, calls_whole = run(60.0)
+    assert sliced == whole and np.array_equal(actor_sliced, actor_whole)
+    assert calls_sliced > calls_whole  # the owed updates did take calls of their own

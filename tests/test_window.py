@@ -404,3 +404,25 @@ def test_the_picker_opens_an_empty_editor_and_esc_comes_back(tmp_path):
     press(window, key.ESCAPE)
     assert window.page == "menu"
     window.close()
+
+
+def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
+    """An episode that crashes early still owes its learner hundreds of updates (about
+    0.6 ms each): the window does them a slice at a time, within the frame's budget."""
+    import time
+
+    from racer.config import load_config
+    from racer.ui.pace import FRAME_BUDGET
+
+    config = load_config("td3").with_overrides("td3", learning_starts=64, batch_size=64)
+    window = make_app(tmp_path, brain="td3", config=config)
+    window.speed_index = SPEEDS.index(16)
+    window.training_view = True
+    longest = 0.0
+    while window.session.brain.learner.critic_updates < 3000:
+        start = time.perf_counter()
+        window.update(1 / 60)
+        longest = max(longest, time.perf_counter() - start)
+    assert len(window.session.history) >= 2  # episodes ended, their updates owed and done
+    assert longest < FRAME_BUDGET + 0.04  # one tick or slice past the budget, at most
+    window.close()

@@ -23,6 +23,8 @@ from racer.training.history import History
 from racer.world import EPISODE_TICKS, World
 
 TRAIN_SEED_BASE = 2**30
+FINISH_SLICE = 0.004
+"""Seconds of a brain's finishing work (TD3's owed updates) one tick() call does at most."""
 COLUMNS = ("index", "max", "mean", "alive", "wall_s", "car_steps", "track_seed")
 """History columns every run has; a brain may add its own after them."""
 VALIDATION_COLUMN = "val_mean"
@@ -85,6 +87,7 @@ class Session:
         self.round = 0
         """Round of the current generation: a brain may race several tracks per generation."""
         self._rounds: list[dict] = []
+        self._finishing = None  # the brain's finishing() of a round that ended, in pieces
         self._wall_s = 0.0  # the generation's, over its rounds finished
         self._car_steps = 0
         self._round_steps = 0  # the round's (a restarted round's are dropped)
@@ -99,6 +102,8 @@ class Session:
         """Start the current generation's round over, on ``track`` when given (the window's
         "new track" key); the cars' progress in this round is dropped. (Parallel rounds:
         every round over, the first on ``track``.)"""
+        while self._finishing is not None:  # the round that ended ends first, whole
+            self._finish_some()
         self._next_track = track
         self._tracks = None
         self._obs = None
@@ -122,6 +127,8 @@ class Session:
     def tick(self) -> dict | None:
         """One tick of the current generation (starting it, or its next round, when
         needed). Returns the history row when this tick ended the generation, else None."""
+        if self._finishing is not None:
+            return self._finish_some()
         if self._obs is None:
             self._begin()
         obs = self._obs
@@ -142,8 +149,28 @@ class Session:
         self._obs = result.obs
         if not result.done:
             return None
-        return self._end(self._finish_rounds() if self.parallel else
-                         self._finish_round(self.world))
+        if self.parallel:
+            return self._end(self._finish_rounds())
+        self._finishing = self.brain.finishing(self.world)
+        return self._finish_some()
+
+    @property
+    def finishing(self) -> bool:
+        """Whether the round has ended and the brain is still at its work on it (TD3's owed
+        updates): tick() then does FINISH_SLICE seconds of it a call, so a window keeps its
+        frame rate; the same work in the same order as all at once."""
+        return self._finishing is not None
+
+    def _finish_some(self) -> dict | None:
+        deadline = time.perf_counter() + FINISH_SLICE
+        while True:
+            try:
+                next(self._finishing)
+            except StopIteration as done:
+                self._finishing = None
+                return self._end(self._record_round(self.world, done.value))
+            if time.perf_counter() >= deadline:
+                return None
 
     def run(self, n: int, on_row: Callable[[dict], None] | None = None,
             should_stop: Callable[[], bool] = lambda: False) -> list[dict]:
@@ -175,7 +202,9 @@ class Session:
     def _finish_round(self, world) -> dict | None:
         """The brain's finish() of one round raced on ``world`` (the World or, for parallel
         rounds, one round's view of it), and the round's record."""
-        extra = self.brain.finish(world)  # its time counts: breeding, TD3's updates
+        return self._record_round(world, self.brain.finish(world))  # its time counts
+
+    def _record_round(self, world, extra: dict | None) -> dict | None:
         self._rounds.append({
             "score": world.score.copy(),
             "alive": int(world.alive.sum()),

@@ -221,6 +221,9 @@ class App(RaceActions, pyglet.window.Window):
     def _tick(self) -> None:
         if self.waiting:
             return
+        if self.session.finishing:  # the round has ended: the brain's work on it, a slice
+            self.session.tick()
+            return
         if not self.session.begun:
             self.session.begin()
             self.race_begins()
