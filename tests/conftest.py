@@ -84,3 +84,23 @@ def hidden_window(width: int, height: int):
         pytest.skip(f"no headless OpenGL: {e}")
     win.view = Mat4()
     return win
+
+
+@pytest.fixture(scope="module")
+def window(request):
+    """A hidden window of the test module's size ``W`` x ``H`` (640 x 400 if it has none),
+    for the widget tests; the module sets pyglet's headless option first."""
+    win = hidden_window(getattr(request.module, "W", 640), getattr(request.module, "H", 400))
+    yield win
+    win.close()
+
+
+def assert_same_tick(a, b, results) -> None:
+    """Two worlds that took the same actions: the same state (1e-9 px), the same readings
+    (1e-6), the same alive, scores, gains and crashes. ``results``: their StepResults."""
+    for name in ("x", "y", "angle", "speed"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(results[0].obs, results[1].obs, rtol=0, atol=1e-6)
+    assert np.array_equal(a.alive, b.alive) and np.array_equal(a.score, b.score)
+    assert np.array_equal(results[0].gained, results[1].gained)
+    assert np.array_equal(results[0].crashed, results[1].crashed)

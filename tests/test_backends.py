@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import assert_same_tick
 
 from racer.agents.mlp import MLPPopulation
 from racer.agents.pursuit import PursuitController
@@ -34,12 +35,7 @@ def test_numba_and_numpy_agree_at_every_tick_of_a_1200_tick_rollout(seed):
         actions = mixed_actions(worlds[0], driver, brains, wobble)
         results = [w.step(actions) for w in worlds]
         a, b = worlds
-        for name in ("x", "y", "angle", "speed"):
-            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9)
-        np.testing.assert_allclose(results[0].obs, results[1].obs, rtol=0, atol=1e-6)
-        assert np.array_equal(a.alive, b.alive) and np.array_equal(a.score, b.score)
-        assert np.array_equal(results[0].gained, results[1].gained)
-        assert np.array_equal(results[0].crashed, results[1].crashed)
+        assert_same_tick(a, b, results)
     assert worlds[0].alive[:10].any() and not worlds[0].alive.all()  # both paths exercised
 
 

@@ -12,20 +12,12 @@ from collections.abc import Iterator  # noqa: E402
 import numpy as np  # noqa: E402
 import pyglet.window  # noqa: E402
 import pytest  # noqa: E402
-from conftest import hidden_window  # noqa: E402
 
 from racer.ui import leaderboard  # noqa: E402
 from racer.ui.leaderboard import HEADER, Leaderboard, row_text  # noqa: E402
 from racer.ui.render import CAR_COLOURS, HIGHLIGHT  # noqa: E402
 
 W, H = 640, 400
-
-
-@pytest.fixture(scope="module")
-def window() -> Iterator[pyglet.window.Window]:
-    win = hidden_window(W, H)
-    yield win
-    win.close()
 
 
 @pytest.fixture

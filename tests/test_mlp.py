@@ -57,3 +57,46 @@ def test_random_weights_are_uniform_in_the_scale():
 def test_genomes_that_do_not_fit_the_shape_are_refused():
     with pytest.raises(ValueError, match="do not fit"):
         MLPPopulation(np.zeros((4, 47)))
+
+
+@pytest.mark.parametrize("numba", [True, False])
+def test_only_the_alive_rows_are_computed_the_same_bit_for_bit(numba, monkeypatch):
+    import racer.agents.mlp as mlp
+
+    if not numba:
+        monkeypatch.setattr(mlp, "NUMBA", False)
+    elif not mlp.NUMBA:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(4)
+    population = MLPPopulation.random(rng, 30, (6, 8, 2), biases=True, hidden="tanh")
+    obs = rng.random((30, 6)).astype(np.float32)
+    alive = rng.random(30) < 0.5
+    for full, part in ((population.act(obs), population.act(obs, alive)),
+                       (population.forward(obs), population.forward(obs, alive))):
+        assert full[alive].tobytes() == part[alive].tobytes()
+        assert (part[~alive] == 0).all()
+    assert population.act(obs, np.ones(30, bool)).tobytes() == population.act(obs).tobytes()
+    with pytest.raises(ValueError, match="alive: shape"):
+        population.act(obs, alive[:10])
+
+
+def test_a_brain_computes_only_its_worlds_racing_cars():
+    from racer.agents.evolution import Evolution
+    from racer.agents.network import NetworkBrain, racing
+    from racer.config import EvolutionConfig
+    from racer.track import generate_track
+    from racer.world import World
+
+    brain = Evolution(EvolutionConfig(), seed=1)
+    world = World(generate_track(0), brain.n_cars)
+    obs = world.observe()
+    world.alive[::3] = False
+    everything = brain.act(obs)
+    brain.start(world)
+    racing_only = brain.act(obs)
+    assert racing_only[world.alive].tobytes() == everything[world.alive].tobytes()
+    assert (racing_only[~world.alive] == 0).all()
+    assert racing(world, brain.n_cars + 1) is None and racing(None, 3) is None
+    network = NetworkBrain(brain.population)
+    network.start(world)
+    assert network.act(obs).tobytes() == racing_only.tobytes()

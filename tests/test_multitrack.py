@@ -4,7 +4,7 @@ and the tracks of some cars can be put back on the start, or swapped, while othe
 
 import numpy as np
 import pytest
-from conftest import corridor
+from conftest import assert_same_tick, corridor
 
 from racer.agents.mlp import MLPPopulation
 from racer.agents.pursuit import PursuitController
@@ -70,12 +70,7 @@ def test_numba_and_numpy_agree_on_several_tracks_at_every_tick():
         actions *= wobble
         results = [w.step(actions) for w in worlds]
         b = worlds[1]
-        for name in ("x", "y", "angle", "speed"):
-            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9)
-        np.testing.assert_allclose(results[0].obs, results[1].obs, rtol=0, atol=1e-6)
-        assert np.array_equal(a.alive, b.alive) and np.array_equal(a.score, b.score)
-        assert np.array_equal(results[0].gained, results[1].gained)
-        assert np.array_equal(results[0].crashed, results[1].crashed)
+        assert_same_tick(a, b, results)
     assert a.score.min() > 30 and not a.alive.all()  # far round, some crashed
 
 

@@ -17,7 +17,6 @@ from dataclasses import replace  # noqa: E402
 import numpy as np  # noqa: E402
 import pyglet.window  # noqa: E402
 import pytest  # noqa: E402
-from conftest import hidden_window  # noqa: E402
 
 from racer.agents.evolution import Evolution  # noqa: E402
 from racer.agents.inspect import NetworkView, lineage, network_of, q_values  # noqa: E402
@@ -38,13 +37,6 @@ from racer.ui.network_view import (  # noqa: E402
 
 W, H = 1280, 720
 BOX = (20, 20, 420, 300)
-
-
-@pytest.fixture(scope="module")
-def window() -> Iterator[pyglet.window.Window]:
-    win = hidden_window(W, H)
-    yield win
-    win.close()
 
 
 @pytest.fixture

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +15,6 @@ import pytest
 pyglet.options["headless"] = True
 
 import pyglet.window  # noqa: E402  (after choosing headless)
-from conftest import hidden_window  # noqa: E402
 from pyglet.math import Mat4, Vec3  # noqa: E402
 
 from racer.car.params import RAY_ENDS  # noqa: E402
@@ -26,13 +25,6 @@ from racer.world import World  # noqa: E402
 W, H = 640, 400
 SNAPSHOT_ENV = "RACER_RENDER_CHECK"
 """Set to a path to keep a screenshot of the full test frame there (e.g. /tmp/render_check.png)."""
-
-
-@pytest.fixture(scope="module")
-def window() -> Iterator[pyglet.window.Window]:
-    win = hidden_window(W, H)
-    yield win
-    win.close()
 
 
 @pytest.fixture(scope="module")
