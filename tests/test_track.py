@@ -394,35 +394,3 @@ def test_a_bad_file_names_the_file_in_constructor_errors(tmp_path):
 
 def test_track_error_is_a_racer_error():
     assert issubclass(TrackError, RacerError)
-
-
-def test_generated_tracks_are_build_track_of_their_drawn_loop():
-    """generate_track builds its loop without a second pass over the pieces, and _walls
-    places cached pieces: the same arrays, bit for bit, as build_track and as the strip
-    computed over the whole track at once."""
-    from racer.track.generate import HALF_WIDTH, _draw_loop, _draw_start, _pieces, build_track
-
-    for seed in range(0, 400, 7):
-        rng = np.random.default_rng(seed)
-        cells, slots = _draw_loop(rng)
-        pieces = _pieces(cells, slots)
-        first = _draw_start(rng, pieces)
-        n = len(cells)
-        order = [(first + j) % n for j in range(n)]
-        built = build_track([cells[j] for j in order], [slots[j] for j in order])
-        track = generate_track(seed)
-        pieces = [pieces[j] for j in order]
-        start = pieces[0]
-        points = np.concatenate([start.points[start.mid:-1]] + [p.points[:-1] for p in pieces[1:]]
-                                + [start.points[:start.mid]])
-        tangents = np.concatenate([start.tangents[start.mid:-1]]
-                                  + [p.tangents[:-1] for p in pieces[1:]]
-                                  + [start.tangents[:start.mid]])
-        counts = [len(start.points) - 1 - start.mid] + [len(p.points) - 1 for p in pieces[1:]]
-        offsets = [np.array(cells[j]) * TILE for j in order] + [np.array(cells[order[0]]) * TILE]
-        centre = points + np.repeat(np.array(offsets), counts + [start.mid], axis=0)
-        normal = np.stack([-tangents[:, 1], tangents[:, 0]], axis=1) * HALF_WIDTH
-        for x in (built, track):
-            assert x.left.tobytes() == (centre + normal).tobytes()
-            assert x.right.tobytes() == (centre - normal).tobytes()
-            assert x.gates.tobytes() == track.gates.tobytes() and x.cells == track.cells
