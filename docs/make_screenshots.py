@@ -49,7 +49,7 @@ def evolution(runs: Path) -> Path:
     window.run_frames(frames=700)
     window.screenshot(DOCS / "race.png")
     press(window, key.D)
-    window.run_frames(frames=2)
+    window.run_frames(frames=30)  # the rates in the HUD are over the last second
     window.screenshot(DOCS / "window.png")
     press(window, key.D)
     press(window, key.V)

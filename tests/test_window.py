@@ -184,7 +184,7 @@ def test_the_training_view_says_what_it_is_and_how_to_leave(tmp_path):
     window = make_app(tmp_path, brain="ea")
     press(window, key.N)
     window.run_frames(frames=2)
-    assert "TRAINING VIEW" in window.hud.label.text and "N shows it again" in window.hud.label.text
+    assert "TRAINING VIEW" in window.hud.text and "N shows it again" in window.hud.text
     window.close()
 
 
@@ -297,7 +297,7 @@ def test_the_hud_text_grows_with_the_window(tmp_path):
     for width, height in ((800, 600), (1920, 1080)):
         window = make_app(tmp_path, brain="ea", width=width, height=height)
         window.run_frames(frames=2)
-        sizes.append(window.hud.label.font_size)
+        sizes.append(window.hud.font_size)
         window.close()
     assert sizes[1] > 1.5 * sizes[0]
 

@@ -44,6 +44,7 @@ from racer.ui.pace import SPEEDS, TICK, Pacer, speed_text
 from racer.ui.panels import RacePanels
 from racer.ui.render import ASSETS, load_image
 from racer.ui.scene import RaceScene
+from racer.ui.worldtext import TextClock
 
 __all__ = ["App", "AppOptions", "KEYMAP", "RaceSetup", "SPEEDS", "help_text", "keys_markdown"]
 
@@ -98,6 +99,8 @@ class App(RaceActions, pyglet.window.Window):
         """A race of several drivers: who finished, when (None for other brains)."""
         self.countdown = 0.0
         self._dirty = True
+        self._status: list[str] = []
+        self._status_clock, self._dirty_status = TextClock(), True
         self._rng = np.random.default_rng(options.config.run.seed)
         if options.brain is not None:
             self.start(options.brain)
@@ -157,6 +160,7 @@ class App(RaceActions, pyglet.window.Window):
         self.selected, self.follow_leader, self.ticks_run = 0, True, 0
         self.paused, self.waiting, self.typing = False, "", None
         self.record, self.countdown = None, 0.0
+        self._dirty_status = True
         car = getattr(session.brain, "keyboard_car", 0) if kind.keyboard else None
         self.ghost = GhostRecorder(car) if car is not None else None
         """Records your laps and replays your best as a ghost (None: you do not drive)."""
@@ -280,7 +284,9 @@ class App(RaceActions, pyglet.window.Window):
         self.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
-        self.panels.draw(self, self.status_lines(), width, height, scale)
+        if self._status_clock.due(self._dirty_status):  # words 10 times a second
+            self._status, self._dirty_status = self.status_lines(), False
+        self.panels.draw(self, self._status, width, height, scale)
         self.overlay.draw(width, height, scale)
 
     def _standings(self) -> list[dict]:
@@ -309,7 +315,7 @@ class App(RaceActions, pyglet.window.Window):
     # ------------------------------------------------------------------ input
 
     def on_key_press(self, symbol: int, modifiers: int):
-        self._dirty = True
+        self._dirty = self._dirty_status = True
         if self.page == "menu":
             return self._menu_key(symbol, modifiers)
         if self.page == "editor":

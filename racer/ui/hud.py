@@ -74,36 +74,59 @@ def _num(value: float) -> str:
 
 
 class Hud:
+    """A line a label: a frame relays out only the lines that changed (the clock's, the
+    speed's), not the whole block (a multi-line label's wrap costs milliseconds)."""
+
     def __init__(self) -> None:
         self.batch = pyglet.graphics.Batch()
-        back, front = pyglet.graphics.Group(0), pyglet.graphics.Group(1)
+        self._back, self._front = pyglet.graphics.Group(0), pyglet.graphics.Group(1)
         self.panel = shapes.Rectangle(8, 8, WIDTH, 10, color=PANEL, batch=self.batch,
-                                      group=back)
-        self.label = pyglet.text.Label("", font_size=FONT_SIZE, x=16, y=0, width=WIDTH - 16,
-                                       multiline=True, anchor_y="top", color=TEXT,
-                                       batch=self.batch, group=front)
+                                      group=self._back)
+        self.lines: list[pyglet.text.Label] = []
+        """One label a line, a pool: those past the current lines are hidden."""
         self.message = pyglet.text.Label("", font_size=12, x=0, y=0, anchor_x="center",
                                          color=(255, 235, 140, 255), batch=self.batch,
-                                         group=front)
-        self._text, self._scale = "", 0.0
+                                         group=self._front)
+        self._shown, self._scale = 0, 0.0
+
+    @property
+    def text(self) -> str:
+        """What the HUD says, its lines joined."""
+        return "\n".join(label.text for label in self.lines[:self._shown])
+
+    @property
+    def font_size(self) -> float:
+        return FONT_SIZE * self._scale
 
     def update(self, lines: list[str], message: str, width: int, height: int,
                scale: float = 1.0) -> None:
-        text = "\n".join(lines)
-        if text != self._text or scale != self._scale:  # relayout only on a change
-            if scale != self._scale:
-                self.label.font_size = FONT_SIZE * scale
-                self.message.font_size = 12 * scale
-                self.label.width = int((WIDTH - 16) * scale)
-                self._scale = scale
-            self.label.text = text
-            self._text = text
-        pad = 8 * scale
-        self.label.x, self.label.y = int(8 + pad), int(height - 8 - pad)
-        self.panel.width = WIDTH * scale
-        self.panel.height = self.label.content_height + 2 * pad
+        while len(self.lines) < len(lines):
+            self.lines.append(pyglet.text.Label("", font_size=FONT_SIZE * scale,
+                                                anchor_y="top", color=TEXT,
+                                                batch=self.batch, group=self._front))
+        rescaled, self._scale = scale != self._scale, scale
+        step, pad = 1.45 * FONT_SIZE * scale * 96 / 72, 8 * scale
+        widest = 0.0
+        for i, label in enumerate(self.lines):
+            shown = i < len(lines)
+            if label.visible != shown:
+                label.visible = shown
+            if not shown:
+                continue
+            if rescaled:
+                label.font_size = FONT_SIZE * scale
+            if label.text != lines[i]:  # relayout only on a change
+                label.text = lines[i]
+            label.position = (int(8 + pad), int(height - 8 - pad - i * step), 0)
+            widest = max(widest, label.content_width)
+        self._shown = len(lines)
+        self.panel.width = max(WIDTH * scale, widest + 2 * pad)
+        self.panel.height = len(lines) * step + 2 * pad
         self.panel.y = height - 8 - self.panel.height
-        self.message.text = message
+        if rescaled:
+            self.message.font_size = 12 * scale
+        if self.message.text != message:
+            self.message.text = message
         self.message.x, self.message.y = width // 2, int(24 * scale)
 
     @property

@@ -46,6 +46,7 @@ from racer.ui.mesh import (
     segments_as_lines,
     unit,
 )
+from racer.ui.worldtext import PT, TextClock, WorldText, declutter, screen_text_shader  # noqa: F401
 
 if TYPE_CHECKING:
     from racer.track import Track
@@ -172,70 +173,6 @@ def _start_line(track: Track) -> tuple[np.ndarray, np.ndarray]:
     dark = ((c + r) % 2 == 1).reshape(-1)
     colours = np.where(np.repeat(dark, 2)[:, None], rgba(START_DARK), rgba(START))
     return quads(a0, b0, a1, b1), colours
-
-
-# -------------------------------------------------------------------------------- labels
-
-_WORLD_AT = ("gl_Position = window.projection * window.view * m_translate * m_anchor * "
-             "m_rotation * vec4(position + view_translation + v_anchor, 1.0) * visible;")
-_SCREEN_AT = ("gl_Position = window.projection * (window.view * m_translate * vec4(0, 0, 0, 1)"
-              " + m_rotation * vec4(position + view_translation + v_anchor, 0.0)) * visible;")
-PT = 96.0 / 72.0  # window px per point of font size (pyglet's default 96 dpi)
-
-
-def screen_text_shader() -> pyglet.graphics.shader.ShaderProgram:
-    """pyglet's text shader with one change: only the label's position goes through
-    ``window.view``; its glyphs are laid out from there in window px (unscaled)."""
-    from pyglet.text.layout import base
-    if _WORLD_AT not in base.layout_vertex_source:
-        raise RuntimeError("pyglet's text shader changed: update render._WORLD_AT")
-    return pyglet.gl.current_context.create_program(
-        (base.layout_vertex_source.replace(_WORLD_AT, _SCREEN_AT), "vertex"),
-        (base.layout_fragment_source, "fragment"))
-
-
-def declutter(x: np.ndarray, y: np.ndarray, widths: np.ndarray,
-              heights: np.ndarray) -> np.ndarray:
-    """Which of the boxes centred at ``x, y`` of ``widths`` by ``heights`` (all (L,), one
-    unit) to show, greedily in the given order: a box shows unless it overlaps one shown
-    before it; the first always shows. Returns (L,) bool."""
-    x, y, w, h = (np.asarray(a, dtype=float) for a in (x, y, widths, heights))
-    overlap = ((np.abs(x[:, None] - x[None, :]) < (w[:, None] + w[None, :]) / 2)
-               & (np.abs(y[:, None] - y[None, :]) < (h[:, None] + h[None, :]) / 2))
-    shown = np.zeros(len(x), dtype=bool)
-    for i in range(len(x)):  # sequential by nature: each choice depends on those before
-        shown[i] = not (overlap[i, :i] & shown[:i]).any()
-    return shown
-
-
-class WorldText:
-    """A label at a world point, its glyphs in window px (:func:`screen_text_shader`), over
-    a dark twin 1.5 window px down-right so that it reads on white kerbs and cars too."""
-
-    def __init__(self, batch: pyglet.graphics.Batch, order: int, color=(255, 255, 255, 255),
-                 **style) -> None:
-        self.shadow, self.label = (
-            pyglet.text.Label("", x=1e9, color=c, batch=batch, program=screen_text_shader(),
-                              group=pyglet.graphics.Group(order + k), **style)
-            for k, c in enumerate([(0, 0, 0, 220), color]))
-
-    def set(self, text: str, x: float, y: float, zoom: float = 1.0,
-            anchor: tuple[str, str] | None = None, visible: bool = True) -> None:
-        """``text`` at world (x, y) px by ``anchor`` (x, y); sets only what changed."""
-        for label, d in ((self.shadow, 1.5 / zoom), (self.label, 0.0)):
-            if label.visible != visible:
-                label.visible = visible
-            if not visible:
-                continue
-            if label.text != text:
-                label.text = text
-            if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
-                label.anchor_x, label.anchor_y = anchor
-            label.position = (x + d, y - d, 0.0)
-
-    def delete(self) -> None:
-        self.shadow.delete()
-        self.label.delete()
 
 
 # --------------------------------------------------------------------------------- views
@@ -399,6 +336,7 @@ class DebugView:
         self._moving.set(self._frame + 1e9)
         texts = [WorldText(self.batch, 2, font_size=9, weight="bold") for _ in range(n_rays + 1)]
         self.tip_labels, self.speed_label = texts[:-1], texts[-1]
+        self._clock, self._car = TextClock(), -1
 
     def update(self, world: World, car: int, *, zoom: float = 1.0) -> None:
         """Follow car ``car`` of ``world``: its rays and readings (``world.observe()[car]``),
@@ -428,6 +366,10 @@ class DebugView:
                           CarsView.RING_RADIUS + 3 / zoom)
         at = centre + out * np.maximum(reach, [56 / zoom] * len(readings) + [0])[:, None]
         values = [f"{v:.2f}" for v in readings] + [f"speed {float(obs[-1]):.2f}"]
+        if not self._clock.due(car != self._car):  # 10 a second: a relayout is slow
+            values = [t.label.text or v for t, v in zip([*self.tip_labels, self.speed_label],
+                                                        values, strict=True)]
+        self._car = car
         side = np.digitize(out, [-0.4, 0.4])  # 0, 1, 2: the text's side towards the car
         for text, value, (lx, ly), (sx, sy) in zip([*self.tip_labels, self.speed_label], values,
                                                   at.tolist(), side.tolist(), strict=True):

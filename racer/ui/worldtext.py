@@ -1,0 +1,95 @@
+"""Text in the world that keeps its size on screen: a label stands at a world point, its
+glyphs laid out in window px at any zoom (:func:`screen_text_shader`); :func:`declutter`
+chooses which of several labels to show so that none overlaps another; :class:`TextClock`
+paces how often changing text is set anew (a label's relayout costs about a millisecond
+on the software renderer)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pyglet
+
+TEXT_PERIOD = 0.1
+"""Seconds between two new texts of a label that changes every frame (10 a second)."""
+
+
+class TextClock:
+    """Says when changing text is due again: at most once a TEXT_PERIOD."""
+
+    def __init__(self, period: float = TEXT_PERIOD) -> None:
+        self.period, self._last = period, -1e9
+
+    def due(self, now_anyway: bool = False) -> bool:
+        """Whether to set new text now (``now_anyway``: something else changed, e.g. the
+        thing it describes)."""
+        now = time.perf_counter()
+        if now - self._last < self.period and not now_anyway:
+            return False
+        self._last = now
+        return True
+
+
+_WORLD_AT = ("gl_Position = window.projection * window.view * m_translate * m_anchor * "
+             "m_rotation * vec4(position + view_translation + v_anchor, 1.0) * visible;")
+_SCREEN_AT = ("gl_Position = window.projection * (window.view * m_translate * vec4(0, 0, 0, 1)"
+              " + m_rotation * vec4(position + view_translation + v_anchor, 0.0)) * visible;")
+PT = 96.0 / 72.0  # window px per point of font size (pyglet's default 96 dpi)
+
+
+def screen_text_shader() -> pyglet.graphics.shader.ShaderProgram:
+    """pyglet's text shader with one change: only the label's position goes through
+    ``window.view``; its glyphs are laid out from there in window px (unscaled)."""
+    from pyglet.text.layout import base
+    if _WORLD_AT not in base.layout_vertex_source:
+        raise RuntimeError("pyglet's text shader changed: update render._WORLD_AT")
+    return pyglet.gl.current_context.create_program(
+        (base.layout_vertex_source.replace(_WORLD_AT, _SCREEN_AT), "vertex"),
+        (base.layout_fragment_source, "fragment"))
+
+
+def declutter(x: np.ndarray, y: np.ndarray, widths: np.ndarray,
+              heights: np.ndarray) -> np.ndarray:
+    """Which of the boxes centred at ``x, y`` of ``widths`` by ``heights`` (all (L,), one
+    unit) to show, greedily in the given order: a box shows unless it overlaps one shown
+    before it; the first always shows. Returns (L,) bool."""
+    x, y, w, h = (np.asarray(a, dtype=float) for a in (x, y, widths, heights))
+    overlap = ((np.abs(x[:, None] - x[None, :]) < (w[:, None] + w[None, :]) / 2)
+               & (np.abs(y[:, None] - y[None, :]) < (h[:, None] + h[None, :]) / 2))
+    shown = np.zeros(len(x), dtype=bool)
+    for i in range(len(x)):  # sequential by nature: each choice depends on those before
+        shown[i] = not (overlap[i, :i] & shown[:i]).any()
+    return shown
+
+
+class WorldText:
+    """A label at a world point, its glyphs in window px (:func:`screen_text_shader`), over
+    a dark twin 1.5 window px down-right so that it reads on white kerbs and cars too."""
+
+    def __init__(self, batch: pyglet.graphics.Batch, order: int, color=(255, 255, 255, 255),
+                 **style) -> None:
+        self.shadow, self.label = (
+            pyglet.text.Label("", x=1e9, color=c, batch=batch, program=screen_text_shader(),
+                              group=pyglet.graphics.Group(order + k), **style)
+            for k, c in enumerate([(0, 0, 0, 220), color]))
+
+    def set(self, text: str, x: float, y: float, zoom: float = 1.0,
+            anchor: tuple[str, str] | None = None, visible: bool = True) -> None:
+        """``text`` at world (x, y) px by ``anchor`` (x, y); sets only what changed."""
+        for label, d in ((self.shadow, 1.5 / zoom), (self.label, 0.0)):
+            if label.visible != visible:
+                label.visible = visible
+            if not visible:
+                continue
+            if label.text != text:
+                label.text = text
+            if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
+                label.anchor_x, label.anchor_y = anchor
+            label.position = (x + d, y - d, 0.0)
+
+    def delete(self) -> None:
+        self.shadow.delete()
+        self.label.delete()
+
+
