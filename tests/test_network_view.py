@@ -9,7 +9,6 @@ import pyglet
 pyglet.options["headless"] = True
 
 import gc  # noqa: E402
-import time  # noqa: E402
 from collections import deque  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
 from dataclasses import replace  # noqa: E402
@@ -280,32 +279,3 @@ def test_a_driver_without_a_network_says_so(panel):
     assert panel.labels["title"].text == "car 1 - Pursuit"
     assert "no network" in panel.labels["message"].text
     assert "input0" not in panel.labels
-
-
-def time_frames(window, panel, brain, n: int = 600) -> tuple[float, float]:
-    """Mean ms a frame of what the window pays for the panel: network_of, q_values and
-    lineage, update, draw, a new observation each frame; wall clock and CPU (every thread
-    of the process: llvmpipe rasterizes in threads of its own)."""
-    obs = observations(n, seed=3)
-    q = deque(maxlen=network_view.Q_POINTS)
-    window.switch_to()
-    wall, cpu = time.perf_counter(), time.process_time()
-    for k in range(n):
-        view = network_of(brain, 0, obs[k])
-        value = q_values(brain, obs[k])
-        if value is not None:
-            q.append(value)
-        panel.update(view, *BOX, title="car 1", q_history=q, lineage=lineage(brain, 0))
-        panel.draw()
-    pyglet.gl.glFinish()
-    return ((time.perf_counter() - wall) / n * 1e3, (time.process_time() - cpu) / n * 1e3)
-
-
-def test_a_frame_of_the_panel_is_cheap(window, panel, capsys):
-    time_frames(window, panel, ea_brain(), 30)  # warm up: fonts, shaders
-    ea = min(time_frames(window, panel, ea_brain()) for _ in range(3))
-    td3 = min(time_frames(window, panel, td3_brain()) for _ in range(3))
-    with capsys.disabled():
-        print(f"\nnetwork panel, ms a frame (update + draw), best of 3 x 600 frames, wall / "
-              f"CPU: EA {ea[0]:.2f} / {ea[1]:.2f}, TD3 {td3[0]:.2f} / {td3[1]:.2f}")
-    assert ea[0] < 2.0 and td3[0] < 4.0

@@ -418,11 +418,15 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
     window = make_app(tmp_path, brain="td3", config=config)
     window.speed_index = SPEEDS.index(16)
     window.training_view = True
-    longest = 0.0
+    longest, spanned = 0.0, 0
     while window.session.brain.learner.critic_updates < 3000:
         start = time.perf_counter()
         window.update(1 / 60)
         longest = max(longest, time.perf_counter() - start)
+        spanned += window.session.finishing  # a frame ended with updates still owed
     assert len(window.session.history) >= 2  # episodes ended, their updates owed and done
-    assert longest < FRAME_BUDGET + 0.04  # one tick or slice past the budget, at most
+    assert spanned >= 10  # the owed updates ran over many frames, not in one
+    # (all at once, one frame took 456 ms here; a slice at a time, 15 ms, 86 ms on a busy
+    # CI machine: the bound leaves room for a loaded machine)
+    assert longest < 20 * FRAME_BUDGET
     window.close()
