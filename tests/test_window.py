@@ -430,3 +430,17 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
     # CI machine: the bound leaves room for a loaded machine)
     assert longest < 20 * FRAME_BUDGET
     window.close()
+
+
+def test_train_on_this_goes_to_the_picker_and_the_brain_picked_trains_on_the_track(tmp_path):
+    window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
+    window.run_frames(frames=3)
+    track = window.session.world.track
+    press(window, key.E)
+    press(window, key.E)  # train on this: choose who learns
+    assert window.page == "menu" and "edited track" in window.menu.message
+    number = [k.name for k in registry.BRAINS].index("td3")
+    press(window, key._1 + number)
+    assert window.page == "race" and window.kind.name == "td3"
+    assert np.array_equal(window.session.world.track.gates, track.gates)
+    window.close()

@@ -190,11 +190,14 @@ class RaceActions:
                 editor.message = str(error)
         elif action in ("race", "train"):
             self.options.track = editor.track
-            wanted = (lambda k: k.races) if action == "race" else (
-                lambda k: k.trains)
             self.kept.clear()  # a kept run raced another track
             self.menu.paused.clear()
-            self.start(next(k.name for k in registry.BRAINS if wanted(k)))
+            if action == "race":
+                self.start(next(k.name for k in registry.BRAINS if k.races))
+            else:  # the picker, to choose who learns on it (EA, TD3, DDPG)
+                self.page = "menu"
+                self.menu.message = ("the edited track: every brain picked now races it; "
+                                     "pick one that learns to train on it")
 
     # ------------------------------------------------------------------ files
 
