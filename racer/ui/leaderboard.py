@@ -147,7 +147,8 @@ class Leaderboard:
         left = x_right - 1.5 * pad - self._text_width
         for i, label in enumerate(self.lines[:self._n_lines]):
             gap = pad if i < self._n_lines - 1 else 1.5 * pad  # the footer stands apart
-            label.position = (left, y_top - gap - i * step, 0.0)
+            # whole px: at a fraction of one, a thin glyph (a "-") can fall between rows
+            label.position = (round(left), round(y_top - gap - i * step), 0.0)
         for i, swatch in enumerate(self.swatches[:len(self._cars)]):
             swatch.width = swatch.height = side
             swatch.position = (left - pad - side, y_top - pad - (i + 1.5) * step - side / 2)
