@@ -14,6 +14,7 @@ from pyglet.window import key  # noqa: E402
 
 from racer.agents import registry  # noqa: E402
 from racer.cli import main  # noqa: E402
+from racer.track import generate_track  # noqa: E402
 from racer.ui.app import SPEEDS, App, AppOptions  # noqa: E402
 
 
@@ -380,11 +381,17 @@ def test_the_minimap_keys_and_a_click_on_it_move_the_camera(tmp_path):
     window.close()
 
 
-def test_e_opens_the_track_in_the_editor_and_race_this_races_it(tmp_path):
+def editing_a_race_s_track(tmp_path):
+    """The pursuit driver's race, then E: the editor on its track; (window, track)."""
     window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
     window.run_frames(frames=3)
     track = window.session.world.track
     press(window, key.E)
+    return window, track
+
+
+def test_e_opens_the_track_in_the_editor_and_race_this_races_it(tmp_path):
+    window, track = editing_a_race_s_track(tmp_path)
     assert window.page == "editor" and window.editor.track is not None
     assert np.array_equal(window.editor.track.gates, track.gates)
     press(window, key.S)  # saved under runs/../tracks, never over another file
@@ -433,14 +440,25 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
 
 
 def test_train_on_this_goes_to_the_picker_and_the_brain_picked_trains_on_the_track(tmp_path):
-    window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
-    window.run_frames(frames=3)
-    track = window.session.world.track
-    press(window, key.E)
+    window, track = editing_a_race_s_track(tmp_path)
     press(window, key.E)  # train on this: choose who learns
     assert window.page == "menu" and "edited track" in window.menu.message
     number = [k.name for k in registry.BRAINS].index("td3")
     press(window, key._1 + number)
     assert window.page == "race" and window.kind.name == "td3"
     assert np.array_equal(window.session.world.track.gates, track.gates)
+    window.close()
+
+
+def test_editing_a_track_keeps_a_paused_run_on_its_own_track(tmp_path):
+    window = make_app(tmp_path, brain="ea", width=1280, height=720)
+    window.run_frames(frames=5)
+    session, track = window.session, window.session.world.track
+    press(window, key.ESCAPE)  # kept, paused
+    press(window, key.E)  # the editor (an empty grid): nothing thrown away
+    window.editor.open(generate_track(7))
+    press(window, key.E)  # train on this: back to the picker
+    assert "ea" in window.kept
+    press(window, key._1)
+    assert window.session is session and window.session.world.track is track
     window.close()

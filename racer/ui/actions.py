@@ -189,15 +189,13 @@ class RaceActions:
             except (RacerError, OSError) as error:
                 editor.message = str(error)
         elif action in ("race", "train"):
-            self.options.track = editor.track
-            self.kept.clear()  # a kept run raced another track
-            self.menu.paused.clear()
+            self.options.track = editor.track  # a kept run goes on, on its own track
             if action == "race":
                 self.start(next(k.name for k in registry.BRAINS if k.races))
             else:  # the picker, to choose who learns on it (EA, TD3, DDPG)
                 self.page = "menu"
-                self.menu.message = ("the edited track: every brain picked now races it; "
-                                     "pick one that learns to train on it")
+                self.menu.message = ("the edited track: every brain started now races it "
+                                     "(a paused run goes on, on its own)")
 
     # ------------------------------------------------------------------ files
 

@@ -127,9 +127,10 @@ class App(RaceActions, pyglet.window.Window):
         model = pick.model or self.options.load or newest_run(self.options.runs)
         inputs = registry.Inputs(read_keys=self._read_driving_keys, model=model,
                                  final=self.options.final)
-        setup = self.options.race or RaceSetup(tuple(str(r.path) for r in
-                                                     self.menu.runs[:RACE_MODELS]))
+        setup = None
         if kind.races:
+            setup = self.options.race or RaceSetup(tuple(str(r.path) for r in
+                                                         self.menu.runs[:RACE_MODELS]))
             config = config.with_overrides("run", max_ticks=time_limit(setup.laps))
             inputs = replace(inputs, models=setup.models, pursuit=setup.pursuit,
                              human=setup.human)
