@@ -44,6 +44,7 @@ from racer.car.params import (
 )
 from racer.car.physics import move_cars
 from racer.car.sensors import read_sensors, wall_clearance
+from racer.car.road import Road
 from racer.car.wallgrid import WallGrid
 from racer.errors import ActionError
 
@@ -92,9 +93,10 @@ class World:
         self.score = np.zeros(n_cars, dtype=np.int64)
         self._k = np.ones(n_cars, dtype=np.int64)  # (N,) checkpoints of each car's track
         self._cp_base = np.zeros(n_cars, dtype=np.int64)  # (N,) where they begin in the pack
-        self._grids: dict[int, tuple[object, WallGrid]] = {}  # id(track) -> (track, grid)
+        self._roads: dict[int, tuple[object, Road]] = {}  # id(track) -> (track, road)
         self.tracks: list = []
-        self.grids: list[WallGrid] = []
+        self.roads: list[Road] = []
+        """What the compiled tick reads of each track (racer/car/road.py)."""
         self._checkpoints: list[np.ndarray] = []
         self._pack: TrackPack | None = None
         self._started = np.zeros(len(tracks), dtype=np.int64)  # tick of each track's reset
@@ -118,6 +120,11 @@ class World:
     def grid(self) -> WallGrid:
         """The wall grid of ``track``."""
         return self.grids[self._same_track()]
+
+    @property
+    def grids(self) -> list[WallGrid]:
+        """The wall grid of each track (what the numpy path reads), built on first use."""
+        return [road.wall_grid for road in self.roads]
 
     @property
     def checkpoints(self) -> np.ndarray:
@@ -180,34 +187,34 @@ class World:
     def _set_tracks(self, indices, tracks) -> None:
         """Track index indices[j] races tracks[j] from now on (its cars keep their state)."""
         for t, track in zip(indices, tracks, strict=True):
-            grid = self._grid_of(track)
+            road = self._road_of(track)
             checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
             if t == len(self.tracks):  # building the World
                 self.tracks.append(track)
-                self.grids.append(grid)
+                self.roads.append(road)
                 self._checkpoints.append(checkpoints)
             else:
                 if track is self.tracks[t]:
                     continue
-                self.tracks[t], self.grids[t], self._checkpoints[t] = track, grid, checkpoints
+                self.tracks[t], self.roads[t], self._checkpoints[t] = track, road, checkpoints
                 if self._pack is not None:
-                    self._pack.put(t, grid, checkpoints)
+                    self._pack.put(t, road, checkpoints)
             self._k[self._cars[t]] = len(checkpoints)
         if self._pack is None:
-            self._pack = TrackPack(list(zip(self.grids, self._checkpoints, strict=True)))
+            self._pack = TrackPack(list(zip(self.roads, self._checkpoints, strict=True)))
         self._cp_base[:] = self._pack.meta[self.track_index, fast.CP_BASE].astype(np.int64)
 
-    def _grid_of(self, track) -> WallGrid:
-        """The wall grid of a track, built once per track object (kept for the last few)."""
+    def _road_of(self, track) -> Road:
+        """The road of a track, built once per track object (kept for the last few)."""
         key = id(track)
-        if key in self._grids and self._grids[key][0] is track:
-            self._grids[key] = self._grids.pop(key)  # most recently used last
-            return self._grids[key][1]
-        grid = WallGrid.build(track.walls)
-        self._grids[key] = (track, grid)
-        while len(self._grids) > 2 * len(self._cars) + 8:
-            del self._grids[next(iter(self._grids))]
-        return grid
+        if key in self._roads and self._roads[key][0] is track:
+            self._roads[key] = self._roads.pop(key)  # most recently used last
+            return self._roads[key][1]
+        road = Road.build(track, walk=self.backend == "numba")
+        self._roads[key] = (track, road)
+        while len(self._roads) > 2 * len(self._cars) + 8:
+            del self._roads[next(iter(self._roads))]
+        return road
 
     def _put_on_start(self, tracks: Sequence[int], cars: np.ndarray) -> None:
         for t in tracks:
@@ -220,11 +227,12 @@ class World:
         if self.backend == "numba":
             p = self._pack
             fast.sense_cars(cars, self._state, self.params, self.track_index, p.meta,
-                            p.segments, p.cell_start, p.cell_segs, self._obs)
+                            p.segments, p.cell_start, p.cell_segs, p.sections,
+                            p.quad_start, p.quad_list, self._obs)
         else:
             for t, idx in self._by_track(cars):
-                self._obs[idx, :5] = read_sensors(self.grids[t], self.x[idx], self.y[idx],
-                                                  self.angle[idx])
+                self._obs[idx, :5] = read_sensors(self.roads[t].wall_grid, self.x[idx],
+                                                  self.y[idx], self.angle[idx])
 
     def _by_track(self, cars: np.ndarray):
         """(track index, the cars of ``cars`` on it) for each track with any."""
@@ -270,7 +278,8 @@ class World:
             p = self._pack
             n_alive = fast.tick(self._state, self.alive, self.score, self.params, actions,
                                 self.track_index, p.meta, p.segments, p.cell_start,
-                                p.cell_segs, p.checkpoints, obs, gained, crashed)
+                                p.cell_segs, p.sections, p.quad_start, p.quad_list,
+                                p.checkpoints, obs, gained, crashed)
             if n_alive < 0:
                 _raise_bad_action(actions, -n_alive - 1)
         else:
@@ -292,14 +301,15 @@ class World:
                   self.params)
         crashed[:] = False
         for t, idx in self._by_track(live):
-            crashed[idx] = wall_clearance(self.grids[t], self.x[idx], self.y[idx]) < CAR_RADIUS
+            grid = self.roads[t].wall_grid
+            crashed[idx] = wall_clearance(grid, self.x[idx], self.y[idx]) < CAR_RADIUS
         self.alive &= ~crashed
         self.speed[crashed] = 0.0
         reached = self.alive & (self.next_checkpoint_distance < CHECKPOINT_RADIUS)
         self.score += reached
         gained[:] = reached
         for t, idx in self._by_track(live):
-            obs[idx, :5] = read_sensors(self.grids[t], self.x[idx], self.y[idx],
+            obs[idx, :5] = read_sensors(self.roads[t].wall_grid, self.x[idx], self.y[idx],
                                         self.angle[idx])
         obs[live, 5] = self.speed[live] / self.params[MAX_SPEED, live]
         return int(self.alive.sum())
@@ -314,7 +324,7 @@ class TrackView:
         self.world = world
         self.index = index
         self.track = world.tracks[index]
-        self.grid = world.grids[index]
+        self.grid = world.roads[index].wall_grid
         self.checkpoints = world._checkpoints[index]
         self._cars = world._cars[index]
         self.n_cars = len(world._all[self._cars])

@@ -23,6 +23,8 @@ from racer.car.params import (
     ROTATION_SPEED,
 )
 
+from racer.car import walk
+
 try:
     if os.environ.get("RACER_NO_NUMBA"):
         raise ImportError("RACER_NO_NUMBA is set")
@@ -38,11 +40,14 @@ _RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
 _MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 
 
-ORIGIN_X, ORIGIN_Y, CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT = range(8)
+(ORIGIN_X, ORIGIN_Y, CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT, WALK, SEC_BASE, SEC_COUNT,
+ QUAD_BASE, SEG_BASE, ALL_FIRST) = range(14)
 """Entries of a track's numbers as the compiled tick takes them: a grid's (WallGrid.meta,
 the first five) and, in a TrackPack's meta rows, where its cells and checkpoints begin in
-the packed arrays and how many checkpoints it has."""
-META_SIZE = 8
+the packed arrays and how many checkpoints it has; whether its rays walk the road's quads
+(racer/car/walk.py), where its sections, quad lists and segments begin, how many sections
+it has, and where the list of all its segments begins (car/pack.py)."""
+META_SIZE = 14
 
 
 def _cell_range(x, y, cell_start, grid, base):  # pragma: no cover - runs compiled
@@ -98,6 +103,25 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
     return math.sqrt(nearest2)
 
 
+def _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs, sections,
+          quad_start, quad_list, obs, scratch):  # pragma: no cover - runs compiled
+    """Car i's 5 readings at (x, y) facing rad (its cosine and sine given) into obs[i, :5],
+    on the track of this TrackPack meta row; returns its clearance where under CAR_RADIUS (above it, any value
+    above it). A walkable track's rays walk its quads (racer/car/walk.py); where they
+    cannot (the car is off the road), the rays scan every segment of the track."""
+    first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
+    if grid[WALK] == 0.0:
+        return _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch)
+    s0, p = int(grid[SEC_BASE]), int(grid[SEC_COUNT])
+    q_first, q_last = _cell_range(x, y, quad_start, grid, int(grid[QUAD_BASE]))
+    q = walk.locate(x, y, q_first, q_last, quad_list, sections, s0, p)
+    if q >= 0 and walk.rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments,
+                            int(grid[SEG_BASE]), obs):
+        return walk.clearance(x, y, first, last, segments, cell_segs)
+    every = int(grid[ALL_FIRST])
+    return _scan(i, x, y, rad, every, every + 2 * p, segments, cell_segs, obs, scratch)
+
+
 def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma: no cover
     """obs (N, 6) for every car where it stands, on one grid (WallGrid's arrays and meta):
     readings and speed / max_speed."""
@@ -110,20 +134,21 @@ def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma
 
 
 def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, cell_segs,
-                obs):  # pragma: no cover - runs compiled
+                sections, quad_start, quad_list, obs):  # pragma: no cover - runs compiled
     """obs[i] for the cars i in ``cars`` where they stand, each on its own track (a
     TrackPack's arrays; tracks: its meta)."""
     scratch = np.empty((3, _RAYS.shape[0]))
     for i in cars:
-        grid = tracks[track_index[i]]
-        x, y = state[0, i], state[1, i]
-        first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
-        _scan(i, x, y, state[2, i] * _DEG, first, last, segments, cell_segs, obs, scratch)
+        rad = state[2, i] * _DEG
+        _read(i, state[0, i], state[1, i], rad, math.cos(rad), math.sin(rad),
+              tracks[track_index[i]], segments, cell_start, cell_segs, sections, quad_start,
+              quad_list, obs, scratch)
         obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
 
 
 def _tick(state, alive, score, params, actions, track_index, tracks, segments, cell_start,
-          cell_segs, checkpoints, obs, gained, crashed):  # pragma: no cover - runs compiled
+          cell_segs, sections, quad_start, quad_list, checkpoints, obs, gained,
+          crashed):  # pragma: no cover - runs compiled
     """One tick in place, every car on its own track (a TrackPack's arrays; tracks: its
     meta). Returns -(row + 1) for the first non-finite action row (nothing changed then),
     else the number of cars alive after the tick."""
@@ -144,14 +169,13 @@ def _tick(state, alive, score, params, actions, track_index, tracks, segments, c
                  * params[FRICTION, i])
         angle = (state[2, i] + params[ROTATION_SPEED, i] * steer) % 360.0
         rad = angle * _DEG
-        x = state[0, i] + speed * math.cos(rad)
-        y = state[1, i] + speed * math.sin(rad)
+        cos_a, sin_a = math.cos(rad), math.sin(rad)
+        x = state[0, i] + speed * cos_a
+        y = state[1, i] + speed * sin_a
 
         grid = tracks[track_index[i]]
-        first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
-
-        clearance = _scan(i, x, y, rad, first, last, segments, cell_segs, obs,
-                          scratch)
+        clearance = _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs,
+                          sections, quad_start, quad_list, obs, scratch)
         if clearance < CAR_RADIUS:
             alive[i] = False
             crashed[i] = True
@@ -171,8 +195,16 @@ def _tick(state, alive, score, params, actions, track_index, tracks, segments, c
 
 if AVAILABLE:
     _compile = njit(cache=True, nogil=True)
-    _cell_range = _compile(_cell_range)
-    _scan = _compile(_scan)
+    # What allocates nothing runs without the reference counts numba would keep on the
+    # arrays it is passed (two atomic operations an array a call, more than a walk costs).
+    _borrow = njit(cache=True, nogil=True, _nrt=False)
+    _cell_range = _borrow(_cell_range)
+    _scan = _borrow(_scan)
+    # walk.py's functions, compiled where they are (they call each other by name there)
+    for _name in ("_after", "_before", "_inside", "_hit", "_clear_of_ends", "_side", "locate",
+                  "rays", "clearance", "walkable"):
+        setattr(walk, _name, _borrow(getattr(walk, _name)))
+    _read = _borrow(_read)
     sense = _compile(_sense)
     sense_cars = _compile(_sense_cars)
     tick = _compile(_tick)
@@ -254,5 +286,6 @@ def _build_grid(walls, radius, size, far):  # pragma: no cover - runs compiled
 if AVAILABLE:
     _grid_lists = _compile(_grid_lists)
     build_grid = _compile(_build_grid)
+    quad_lists = _compile(walk.quad_lists)
 else:
-    build_grid = None
+    build_grid = quad_lists = None

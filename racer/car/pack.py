@@ -1,4 +1,4 @@
-"""The wall grids and checkpoints of several tracks packed into flat arrays, so that one
+"""The roads (racer/car/road.py) and checkpoints of several tracks packed into flat arrays, so that one
 compiled tick advances the cars of every track at once (car i reads the track of its slot,
 ``track_index[i]``, through that slot's row of ``meta``).
 
@@ -14,48 +14,77 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from racer.car.fast import CELL, CELL_BASE, CP_BASE, CP_COUNT, META_SIZE, NX, NY, ORIGIN_X, ORIGIN_Y
-from racer.car.wallgrid import WallGrid
+from racer.car.fast import (
+    ALL_FIRST,
+    CELL,
+    CELL_BASE,
+    CP_BASE,
+    CP_COUNT,
+    META_SIZE,
+    NX,
+    NY,
+    ORIGIN_X,
+    ORIGIN_Y,
+    QUAD_BASE,
+    SEC_BASE,
+    SEC_COUNT,
+    SEG_BASE,
+    WALK,
+)
+from racer.car.road import Road
 
 SLACK = 4
 """A region holds its track's size plus 1/SLACK more, for the next track of that slot."""
 
+ARRAYS = 7
+"""The arrays a slot has a region in: segments, cell_start, cell_segs (its cells' lists,
+then every one of its segments, for the scan of a car outside the road), checkpoints,
+sections, quad_start and quad_list."""
 
-def _sizes(grid: WallGrid, checkpoints: np.ndarray) -> np.ndarray:
-    """(4,) what a slot needs: segment rows, cell_start entries, cell_segs entries, checkpoints."""
-    return np.array([len(grid.segments), len(grid.cell_start), len(grid.cell_segs),
-                     len(checkpoints)], dtype=np.int64)
+
+def _sizes(road: Road, checkpoints: np.ndarray) -> np.ndarray:
+    """(ARRAYS,) what a slot needs of each array."""
+    return np.array([len(road.segments), len(road.cell_start),
+                     len(road.cell_segs) + len(road.segments) - 1, len(checkpoints),
+                     len(road.sections), len(road.quad_start), len(road.quad_list)],
+                    dtype=np.int64)
 
 
 class TrackPack:
-    """T slots of (WallGrid, checkpoints (K, 2) px) in flat arrays, the compiled tick's layout:
+    """T slots of (Road, checkpoints (K, 2) px) in flat arrays, the compiled tick's layout:
 
-    segments:    (S, 7) float64, the rows of every slot's WallGrid.segments.
+    segments:    (S, 7) float64, the rows of every slot's Road.segments.
     cell_start:  (C,) int64, slot t's cell c lists the segments
                  cell_segs[cell_start[b + c] : cell_start[b + c + 1]], b = meta[t, CELL_BASE];
                  the entries are indices into cell_segs (each slot's offset added).
-    cell_segs:   (Z,) int64 indices into segments (each slot's offset added).
+    cell_segs:   (Z,) int64 indices into segments (each slot's offset added); from
+                 meta[t, ALL_FIRST] on, every segment of slot t but the far pad, in order.
     checkpoints: (P, 2) float64, slot t's K = meta[t, CP_COUNT] from meta[t, CP_BASE] on.
+    sections:    (Q, 4) float64, a walkable slot's cross-sections from meta[t, SEC_BASE]
+                 on, meta[t, SEC_COUNT] of them; its left wall's segments from row
+                 meta[t, SEG_BASE] of segments, then its right wall's.
+    quad_start, quad_list: the quads meeting each cell, as cell_start and cell_segs, from
+                 meta[t, QUAD_BASE]; the quads are numbered within the slot.
     meta:        (T, META_SIZE) float64, per slot: the grid's origin, cell size, nx, ny
-                 (fast.ORIGIN_X .. fast.NY) and the three offsets above.
+                 (fast.ORIGIN_X .. fast.NY), WALK (1 where its rays walk) and the offsets.
     """
 
-    def __init__(self, slots: Sequence[tuple[WallGrid, np.ndarray]]) -> None:
-        self._sources = [(grid, np.ascontiguousarray(cps, dtype=np.float64))
-                         for grid, cps in slots]
+    def __init__(self, slots: Sequence[tuple[Road, np.ndarray]]) -> None:
+        self._sources = [(road, np.ascontiguousarray(cps, dtype=np.float64))
+                         for road, cps in slots]
         self.meta = np.zeros((len(self._sources), META_SIZE))
-        need = np.array([_sizes(*s) for s in self._sources]).reshape(-1, 4)
+        need = np.array([_sizes(*s) for s in self._sources]).reshape(-1, ARRAYS)
         self._layout(need + need // SLACK)
 
     @property
     def n_slots(self) -> int:
         return len(self._sources)
 
-    def put(self, slot: int, grid: WallGrid, checkpoints: np.ndarray) -> None:
-        """Slot ``slot`` races this grid and these checkpoints from now on."""
+    def put(self, slot: int, road: Road, checkpoints: np.ndarray) -> None:
+        """Slot ``slot`` races this road and these checkpoints from now on."""
         checkpoints = np.ascontiguousarray(checkpoints, dtype=np.float64)
-        self._sources[slot] = (grid, checkpoints)
-        need = _sizes(grid, checkpoints)
+        self._sources[slot] = (road, checkpoints)
+        need = _sizes(road, checkpoints)
         if (need > self._capacity[slot]).any():
             # Does not fit: lay every slot out again, each with room for the largest track
             # seen yet and some, so that the next tracks fit and this stays rare.
@@ -65,27 +94,38 @@ class TrackPack:
             self._write(slot)
 
     def _layout(self, capacity: np.ndarray) -> None:
-        """Allocate the arrays for slots of these capacities (T, 4) and write every slot."""
+        """Allocate the arrays for slots of these capacities (T, ARRAYS) and write every slot."""
         self._capacity = capacity
-        self._start = np.zeros_like(capacity)  # (T, 4) each region's first index
+        self._start = np.zeros_like(capacity)  # (T, ARRAYS) each region's first index
         np.cumsum(capacity[:-1], axis=0, out=self._start[1:])
-        total = capacity.sum(axis=0) if len(capacity) else np.zeros(4, dtype=np.int64)
-        self.segments = np.zeros((int(total[0]), 7))
-        self.cell_start = np.zeros(int(total[1]), dtype=np.int64)
-        self.cell_segs = np.zeros(int(total[2]), dtype=np.int64)
-        self.checkpoints = np.zeros((int(total[3]), 2))
+        total = (capacity.sum(axis=0) if len(capacity)
+                 else np.zeros(ARRAYS, dtype=np.int64)).tolist()
+        self.segments = np.zeros((total[0], 7))
+        self.cell_start = np.zeros(total[1], dtype=np.int64)
+        self.cell_segs = np.zeros(total[2], dtype=np.int64)
+        self.checkpoints = np.zeros((total[3], 2))
+        self.sections = np.zeros((total[4], 4))
+        self.quad_start = np.zeros(total[5], dtype=np.int64)
+        self.quad_list = np.zeros(total[6], dtype=np.int64)
         for slot in range(self.n_slots):
             self._write(slot)
 
     def _write(self, slot: int) -> None:
-        grid, checkpoints = self._sources[slot]
-        s0, c0, z0, p0 = (int(v) for v in self._start[slot])
-        m, c, z, k = (int(v) for v in _sizes(grid, checkpoints))
-        self.segments[s0:s0 + m] = grid.segments
-        self.cell_start[c0:c0 + c] = grid.cell_start + z0
-        self.cell_segs[z0:z0 + z] = grid.cell_segs + s0
+        road, checkpoints = self._sources[slot]
+        s0, c0, z0, p0, q0, u0, l0 = self._start[slot].tolist()
+        m, c, _, k, n_sec, u, n_quads = _sizes(road, checkpoints).tolist()
+        z = len(road.cell_segs)
+        self.segments[s0:s0 + m] = road.segments
+        self.cell_start[c0:c0 + c] = road.cell_start + z0
+        self.cell_segs[z0:z0 + z] = road.cell_segs + s0
+        self.cell_segs[z0 + z:z0 + z + m - 1] = np.arange(s0, s0 + m - 1)
         self.checkpoints[p0:p0 + k] = checkpoints
+        self.sections[q0:q0 + n_sec] = road.sections
+        self.quad_start[u0:u0 + u] = road.quad_start + l0
+        self.quad_list[l0:l0 + n_quads] = road.quad_list
         row = self.meta[slot]
-        row[[ORIGIN_X, ORIGIN_Y, CELL, NX, NY]] = (grid.origin_x, grid.origin_y, grid.cell,
-                                                   grid.nx, grid.ny)
+        row[[ORIGIN_X, ORIGIN_Y, CELL, NX, NY]] = (road.origin_x, road.origin_y, road.cell,
+                                                   road.nx, road.ny)
         row[[CELL_BASE, CP_BASE, CP_COUNT]] = (c0, p0, k)
+        row[[WALK, SEC_BASE, SEC_COUNT, QUAD_BASE, SEG_BASE, ALL_FIRST]] = (
+            float(road.walkable), q0, n_sec, u0, s0, z0 + z)
