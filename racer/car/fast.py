@@ -40,10 +40,10 @@ _RAY_LENGTHS = np.ascontiguousarray(RAY_LENGTHS)
 _MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 
 
-(ORIGIN_X, ORIGIN_Y, CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT, WALK, SEC_BASE, SEC_COUNT,
+(ORIGIN_X, ORIGIN_Y, INV_CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT, WALK, SEC_BASE, SEC_COUNT,
  QUAD_BASE, SEG_BASE, ALL_FIRST) = range(14)
 """Entries of a track's numbers as the compiled tick takes them: a grid's (WallGrid.meta,
-the first five) and, in a TrackPack's meta rows, where its cells and checkpoints begin in
+the first five: its origin, 1 / its cell size, its cells across and up) and, in a TrackPack's meta rows, where its cells and checkpoints begin in
 the packed arrays and how many checkpoints it has; whether its rays walk the road's quads
 (racer/car/walk.py), where its sections, quad lists and segments begin, how many sections
 it has, and where the list of all its segments begins (car/pack.py)."""
@@ -54,8 +54,9 @@ def _cell_range(x, y, cell_start, grid, base):  # pragma: no cover - runs compil
     """The slice of cell_segs listing the segments near (x, y); grid: WallGrid.meta or a
     TrackPack meta row; base: the index of the grid's cell 0 in cell_start."""
     nx, ny = int(grid[NX]), int(grid[NY])
-    cx = min(max(int((x - grid[ORIGIN_X]) / grid[CELL]), 0), nx - 1)
-    cy = min(max(int((y - grid[ORIGIN_Y]) / grid[CELL]), 0), ny - 1)
+    # cells are 64 or 128 px: times the inverse is exactly the division, and cheaper
+    cx = min(max(int((x - grid[ORIGIN_X]) * grid[INV_CELL]), 0), nx - 1)
+    cy = min(max(int((y - grid[ORIGIN_Y]) * grid[INV_CELL]), 0), ny - 1)
     c = base + cy * nx + cx
     return cell_start[c], cell_start[c + 1]
 
@@ -104,17 +105,19 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
 
 
 def _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs, sections,
-          quad_start, quad_list, obs, scratch):  # pragma: no cover - runs compiled
+          quad_start, quad_list, quads, obs, scratch):  # pragma: no cover - runs compiled
     """Car i's 5 readings at (x, y) facing rad (its cosine and sine given) into obs[i, :5],
     on the track of this TrackPack meta row; returns its clearance where under CAR_RADIUS (above it, any value
     above it). A walkable track's rays walk its quads (racer/car/walk.py); where they
-    cannot (the car is off the road), the rays scan every segment of the track."""
+    cannot (the car is off the road), the rays scan every segment of the track. quads
+    (N,): the quad each car was in (a guess, checked; -1: none), updated."""
     first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
     if grid[WALK] == 0.0:
         return _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch)
     s0, p = int(grid[SEC_BASE]), int(grid[SEC_COUNT])
     q_first, q_last = _cell_range(x, y, quad_start, grid, int(grid[QUAD_BASE]))
-    q = walk.locate(x, y, q_first, q_last, quad_list, sections, s0, p)
+    q = walk.locate(x, y, quads[i], q_first, q_last, quad_list, sections, s0, p)
+    quads[i] = q
     if q >= 0 and walk.rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments,
                             int(grid[SEG_BASE]), obs):
         return walk.clearance(x, y, first, last, segments, cell_segs)
@@ -134,7 +137,7 @@ def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma
 
 
 def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, cell_segs,
-                sections, quad_start, quad_list, obs):  # pragma: no cover - runs compiled
+                sections, quad_start, quad_list, quads, obs):  # pragma: no cover
     """obs[i] for the cars i in ``cars`` where they stand, each on its own track (a
     TrackPack's arrays; tracks: its meta)."""
     scratch = np.empty((3, _RAYS.shape[0]))
@@ -142,12 +145,12 @@ def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, 
         rad = state[2, i] * _DEG
         _read(i, state[0, i], state[1, i], rad, math.cos(rad), math.sin(rad),
               tracks[track_index[i]], segments, cell_start, cell_segs, sections, quad_start,
-              quad_list, obs, scratch)
+              quad_list, quads, obs, scratch)
         obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
 
 
 def _tick(state, alive, score, params, actions, track_index, tracks, segments, cell_start,
-          cell_segs, sections, quad_start, quad_list, checkpoints, obs, gained,
+          cell_segs, sections, quad_start, quad_list, quads, checkpoints, obs, gained,
           crashed):  # pragma: no cover - runs compiled
     """One tick in place, every car on its own track (a TrackPack's arrays; tracks: its
     meta). Returns -(row + 1) for the first non-finite action row (nothing changed then),
@@ -175,7 +178,7 @@ def _tick(state, alive, score, params, actions, track_index, tracks, segments, c
 
         grid = tracks[track_index[i]]
         clearance = _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs,
-                          sections, quad_start, quad_list, obs, scratch)
+                          sections, quad_start, quad_list, quads, obs, scratch)
         if clearance < CAR_RADIUS:
             alive[i] = False
             crashed[i] = True
@@ -201,7 +204,7 @@ if AVAILABLE:
     _cell_range = _borrow(_cell_range)
     _scan = _borrow(_scan)
     # walk.py's functions, compiled where they are (they call each other by name there)
-    for _name in ("_after", "_before", "_inside", "_hit", "_clear_of_ends", "_side", "locate",
+    for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_clear_of_ends", "_side", "locate",
                   "rays", "clearance", "walkable"):
         setattr(walk, _name, _borrow(getattr(walk, _name)))
     _read = _borrow(_read)

@@ -16,10 +16,10 @@ import numpy as np
 
 from racer.car.fast import (
     ALL_FIRST,
-    CELL,
     CELL_BASE,
     CP_BASE,
     CP_COUNT,
+    INV_CELL,
     META_SIZE,
     NX,
     NY,
@@ -65,7 +65,7 @@ class TrackPack:
                  meta[t, SEG_BASE] of segments, then its right wall's.
     quad_start, quad_list: the quads meeting each cell, as cell_start and cell_segs, from
                  meta[t, QUAD_BASE]; the quads are numbered within the slot.
-    meta:        (T, META_SIZE) float64, per slot: the grid's origin, cell size, nx, ny
+    meta:        (T, META_SIZE) float64, per slot: the grid's origin, 1 / cell size, nx, ny
                  (fast.ORIGIN_X .. fast.NY), WALK (1 where its rays walk) and the offsets.
     """
 
@@ -124,7 +124,7 @@ class TrackPack:
         self.quad_start[u0:u0 + u] = road.quad_start + l0
         self.quad_list[l0:l0 + n_quads] = road.quad_list
         row = self.meta[slot]
-        row[[ORIGIN_X, ORIGIN_Y, CELL, NX, NY]] = (road.origin_x, road.origin_y, road.cell,
+        row[[ORIGIN_X, ORIGIN_Y, INV_CELL, NX, NY]] = (road.origin_x, road.origin_y, 1 / road.cell,
                                                    road.nx, road.ny)
         row[[CELL_BASE, CP_BASE, CP_COUNT]] = (c0, p0, k)
         row[[WALK, SEC_BASE, SEC_COUNT, QUAD_BASE, SEG_BASE, ALL_FIRST]] = (

@@ -73,14 +73,24 @@ def _inside(x, y, v0x, v0y, v1x, v1y, v2x, v2y, v3x, v3y):  # pragma: no cover
             and (v0x - v3x) * (y - v3y) - (v0y - v3y) * (x - v3x) >= 0.0)
 
 
-def locate(x, y, first, last, quad_list, sections, s0, p):  # pragma: no cover
-    """The quad (local index) among quad_list[first:last] holding (x, y), or -1."""
+def _holds(sections, s0, p, q, x, y):  # pragma: no cover - runs compiled
+    """Whether quad q (of the sections from row s0, p of them) holds (x, y)."""
+    a, b = s0 + q, s0 + _after(q, p)
+    return _inside(x, y, sections[a, LX], sections[a, LY], sections[a, RX], sections[a, RY],
+                   sections[b, RX], sections[b, RY], sections[b, LX], sections[b, LY])
+
+
+def locate(x, y, guess, first, last, quad_list, sections, s0, p):  # pragma: no cover
+    """The quad (local index) holding (x, y): ``guess`` (where the car was a tick ago) or
+    the one after it if either does, else the first of quad_list[first:last]; -1 for none."""
+    if 0 <= guess < p:
+        if _holds(sections, s0, p, guess, x, y):
+            return guess
+        if _holds(sections, s0, p, _after(guess, p), x, y):
+            return _after(guess, p)
     for k in range(first, last):
-        q = quad_list[k]
-        a, b = s0 + q, s0 + _after(q, p)
-        if _inside(x, y, sections[a, LX], sections[a, LY], sections[a, RX], sections[a, RY],
-                   sections[b, RX], sections[b, RY], sections[b, LX], sections[b, LY]):
-            return q
+        if _holds(sections, s0, p, quad_list[k], x, y):
+            return quad_list[k]
     return -1
 
 

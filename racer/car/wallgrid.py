@@ -66,11 +66,11 @@ class WallGrid:
 
     @functools.cached_property
     def meta(self) -> np.ndarray:
-        """(5,) float64: origin x, origin y, cell size, nx, ny, indexed by fast.ORIGIN_X ..
+        """(5,) float64: origin x, origin y, 1 / cell size, nx, ny, indexed by fast.ORIGIN_X ..
         fast.NY (the compiled tick's layout)."""
         meta = np.empty(5)
-        meta[[fast.ORIGIN_X, fast.ORIGIN_Y, fast.CELL, fast.NX, fast.NY]] = (
-            self.origin_x, self.origin_y, self.cell, self.nx, self.ny)
+        meta[[fast.ORIGIN_X, fast.ORIGIN_Y, fast.INV_CELL, fast.NX, fast.NY]] = (
+            self.origin_x, self.origin_y, 1.0 / self.cell, self.nx, self.ny)
         return meta
 
     @functools.cached_property
