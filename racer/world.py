@@ -102,6 +102,7 @@ class World:
         self._started = np.zeros(len(tracks), dtype=np.int64)  # tick of each track's reset
         self._obs = np.zeros((n_cars, OBS_SIZE), dtype=np.float32)
         self._quads = np.full(n_cars, -1, dtype=np.int64)  # where each car was: a guess
+        self._scratch = np.empty((3, OBS_SIZE - 1))  # the compiled tick's work space
         self.tick = 0
         self.n_alive = n_cars
         self.reset(tracks)
@@ -229,7 +230,8 @@ class World:
             p = self._pack
             fast.sense_cars(cars, self._state, self.params, self.track_index, p.meta,
                             p.segments, p.cell_start, p.cell_segs, p.sections,
-                            p.quad_start, p.quad_list, self._quads, self._obs)
+                            p.quad_start, p.quad_list, self._quads, self._obs,
+                            self._scratch)
         else:
             for t, idx in self._by_track(cars):
                 self._obs[idx, :5] = read_sensors(self.roads[t].wall_grid, self.x[idx],
@@ -280,7 +282,8 @@ class World:
             n_alive = fast.tick(self._state, self.alive, self.score, self.params, actions,
                                 self.track_index, p.meta, p.segments, p.cell_start,
                                 p.cell_segs, p.sections, p.quad_start, p.quad_list,
-                                self._quads, p.checkpoints, obs, gained, crashed)
+                                self._quads, p.checkpoints, obs, gained, crashed,
+                                self._scratch)
             if n_alive < 0:
                 _raise_bad_action(actions, -n_alive - 1)
         else:

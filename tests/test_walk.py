@@ -30,7 +30,8 @@ def read(pack: TrackPack, x, y, angle, track_index):
     fast.tick(state, np.ones(n, bool), np.zeros(n, np.int64), params_array(CarParams(), n),
               np.zeros((n, 2)), np.asarray(track_index, np.int64), pack.meta, pack.segments,
               pack.cell_start, pack.cell_segs, pack.sections, pack.quad_start, pack.quad_list,
-              np.full(n, -1, np.int64), pack.checkpoints, obs, gained, crashed)
+              np.full(n, -1, np.int64), pack.checkpoints, obs, gained, crashed,
+              np.empty((3, 5)))
     return obs, crashed
 
 

@@ -115,8 +115,12 @@ def _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs, sec
     if grid[WALK] == 0.0:
         return _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch)
     s0, p = int(grid[SEC_BASE]), int(grid[SEC_COUNT])
-    q_first, q_last = _cell_range(x, y, quad_start, grid, int(grid[QUAD_BASE]))
-    q = walk.locate(x, y, quads[i], q_first, q_last, quad_list, sections, s0, p)
+    q = quads[i]  # where the car was a tick ago, or the quad after it, most often
+    if not (0 <= q < p and walk._holds(sections, s0, p, q, x, y)):
+        q = walk._after(q, p) if 0 <= q < p else -1
+        if not (q >= 0 and walk._holds(sections, s0, p, q, x, y)):
+            q_first, q_last = _cell_range(x, y, quad_start, grid, int(grid[QUAD_BASE]))
+            q = walk.locate(x, y, q_first, q_last, quad_list, sections, s0, p)
     quads[i] = q
     if q >= 0 and walk.rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments,
                             int(grid[SEG_BASE]), obs):
@@ -137,10 +141,9 @@ def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma
 
 
 def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, cell_segs,
-                sections, quad_start, quad_list, quads, obs):  # pragma: no cover
+                sections, quad_start, quad_list, quads, obs, scratch):  # pragma: no cover
     """obs[i] for the cars i in ``cars`` where they stand, each on its own track (a
-    TrackPack's arrays; tracks: its meta)."""
-    scratch = np.empty((3, _RAYS.shape[0]))
+    TrackPack's arrays; tracks: its meta; scratch: (3, 5) float64 work space)."""
     for i in cars:
         rad = state[2, i] * _DEG
         _read(i, state[0, i], state[1, i], rad, math.cos(rad), math.sin(rad),
@@ -151,15 +154,14 @@ def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, 
 
 def _tick(state, alive, score, params, actions, track_index, tracks, segments, cell_start,
           cell_segs, sections, quad_start, quad_list, quads, checkpoints, obs, gained,
-          crashed):  # pragma: no cover - runs compiled
+          crashed, scratch):  # pragma: no cover - runs compiled
     """One tick in place, every car on its own track (a TrackPack's arrays; tracks: its
-    meta). Returns -(row + 1) for the first non-finite action row (nothing changed then),
-    else the number of cars alive after the tick."""
+    meta; scratch: (3, 5) float64 work space). Returns -(row + 1) for the first non-finite
+    action row (nothing changed then), else the number of cars alive after the tick."""
     n = alive.shape[0]
     for i in range(n):
         if not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
             return -(i + 1)
-    scratch = np.empty((3, _RAYS.shape[0]))
     n_alive = 0
     for i in range(n):
         gained[i] = 0
@@ -209,8 +211,8 @@ if AVAILABLE:
         setattr(walk, _name, _borrow(getattr(walk, _name)))
     _read = _borrow(_read)
     sense = _compile(_sense)
-    sense_cars = _compile(_sense_cars)
-    tick = _compile(_tick)
+    sense_cars = _borrow(_sense_cars)
+    tick = _borrow(_tick)
 else:
     sense = sense_cars = tick = None
 

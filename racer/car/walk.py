@@ -67,10 +67,11 @@ def _before(q, p):  # pragma: no cover - runs compiled
 
 def _inside(x, y, v0x, v0y, v1x, v1y, v2x, v2y, v3x, v3y):  # pragma: no cover
     """Whether (x, y) lies in the counter-clockwise quad V0 V1 V2 V3 (edges included)."""
-    return ((v1x - v0x) * (y - v0y) - (v1y - v0y) * (x - v0x) >= 0.0
-            and (v2x - v1x) * (y - v1y) - (v2y - v1y) * (x - v1x) >= 0.0
-            and (v3x - v2x) * (y - v2y) - (v3y - v2y) * (x - v2x) >= 0.0
-            and (v0x - v3x) * (y - v3y) - (v0y - v3y) * (x - v3x) >= 0.0)
+    # & rather than and: four sure products beat three hard-to-guess branches
+    return (((v1x - v0x) * (y - v0y) - (v1y - v0y) * (x - v0x) >= 0.0)
+            & ((v2x - v1x) * (y - v1y) - (v2y - v1y) * (x - v1x) >= 0.0)
+            & ((v3x - v2x) * (y - v2y) - (v3y - v2y) * (x - v2x) >= 0.0)
+            & ((v0x - v3x) * (y - v3y) - (v0y - v3y) * (x - v3x) >= 0.0))
 
 
 def _holds(sections, s0, p, q, x, y):  # pragma: no cover - runs compiled
@@ -80,14 +81,8 @@ def _holds(sections, s0, p, q, x, y):  # pragma: no cover - runs compiled
                    sections[b, RX], sections[b, RY], sections[b, LX], sections[b, LY])
 
 
-def locate(x, y, guess, first, last, quad_list, sections, s0, p):  # pragma: no cover
-    """The quad (local index) holding (x, y): ``guess`` (where the car was a tick ago) or
-    the one after it if either does, else the first of quad_list[first:last]; -1 for none."""
-    if 0 <= guess < p:
-        if _holds(sections, s0, p, guess, x, y):
-            return guess
-        if _holds(sections, s0, p, _after(guess, p), x, y):
-            return _after(guess, p)
+def locate(x, y, first, last, quad_list, sections, s0, p):  # pragma: no cover
+    """The first quad (local index) of quad_list[first:last] holding (x, y), or -1."""
     for k in range(first, last):
         if _holds(sections, s0, p, quad_list[k], x, y):
             return quad_list[k]
