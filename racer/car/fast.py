@@ -206,7 +206,7 @@ if AVAILABLE:
     _cell_range = _borrow(_cell_range)
     _scan = _borrow(_scan)
     # walk.py's functions, compiled where they are (they call each other by name there)
-    for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_clear_of_ends", "_side", "locate",
+    for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_side", "locate",
                   "rays", "clearance", "walkable"):
         setattr(walk, _name, _borrow(getattr(walk, _name)))
     _read = _borrow(_read)

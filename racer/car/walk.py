@@ -91,27 +91,17 @@ def locate(x, y, first, last, quad_list, sections, s0, p):  # pragma: no cover
 
 def _hit(x, y, rdx, rdy, ax, ay, ex, ey, best):  # pragma: no cover - runs compiled
     """fast._scan's reading of ray (rdx, rdy) from (x, y) on the segment from (ax, ay)
-    along (ex, ey): min(best, t)."""
+    along (ex, ey): (min(best, t), v), v where the ray crosses the segment's line as a
+    share of its length (-1 where it is parallel)."""
     px, py = -(x - ax), -(y - ay)
     den = rdx * ey - rdy * ex
     if den == 0.0:
-        return best
+        return best, -1.0
     t = (px * ey - py * ex) / den
-    if t < 0.0 or t > best:
-        return best
     v = (px * rdy - py * rdx) / den
-    if 0.0 <= v <= 1.0:
-        return t
-    return best
-
-
-def _clear_of_ends(x, y, rdx, rdy, ax, ay, ex, ey):  # pragma: no cover - runs compiled
-    """Whether the ray crosses the segment's line well inside the segment (v in
-    [ENDS, 1 - ENDS]): then no other segment of its wall can be hit nearer (they lie in
-    other quads)."""
-    den = rdx * ey - rdy * ex
-    v = ((ax - x) * rdy - (ay - y) * rdx) / den if den != 0.0 else -1.0
-    return ENDS <= v <= 1.0 - ENDS
+    if 0.0 <= t <= best and 0.0 <= v <= 1.0:
+        return t, v
+    return best, v
 
 
 def _side(rdx, rdy, vx, vy, x, y):  # pragma: no cover - runs compiled
@@ -138,15 +128,15 @@ def rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments, seg0, obs):  # pra
         for _ in range(MAX_STEPS):
             if sr0 <= 0.0 < sr1 or sl1 <= 0.0 < sl0:  # V1 -> V2 or V3 -> V0: a wall
                 j = (seg0 + p if sr0 <= 0.0 < sr1 else seg0) + at
-                reading = _hit(x, y, rdx, rdy, segments[j, 0], segments[j, 1],
-                               segments[j, 4], segments[j, 5], 1.0)
-                if not _clear_of_ends(x, y, rdx, rdy, segments[j, 0], segments[j, 1],
-                                      segments[j, 4], segments[j, 5]):
-                    # through (or next to) a vertex: the scan would read the wall's
-                    # neighbouring segments too, and may round either to the nearer
+                reading, v = _hit(x, y, rdx, rdy, segments[j, 0], segments[j, 1],
+                                  segments[j, 4], segments[j, 5], 1.0)
+                if not ENDS <= v <= 1.0 - ENDS:
+                    # through (or next to) a vertex: the scan reads the wall's neighbouring
+                    # segments too, and its rounding may pick either (well inside the
+                    # segment, none can be hit nearer: they lie in other quads)
                     for k in (j - at + _before(at, p), j - at + _after(at, p)):
-                        reading = _hit(x, y, rdx, rdy, segments[k, 0], segments[k, 1],
-                                       segments[k, 4], segments[k, 5], reading)
+                        reading, _ = _hit(x, y, rdx, rdy, segments[k, 0], segments[k, 1],
+                                          segments[k, 4], segments[k, 5], reading)
                 break
             if sr1 <= 0.0 < sl1:  # V2 -> V3: on to the quad ahead, unless the ray ends here
                 if (lx1 - rx1) * (ey - ry1) - (ly1 - ry1) * (ex - rx1) >= 0.0:
