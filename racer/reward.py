@@ -59,7 +59,9 @@ class CentreLine:
 def shaped_reward(kind: str, next_obs: np.ndarray, progress_px: np.ndarray | None,
                   gained: np.ndarray, crashed: np.ndarray, crash_penalty: float,
                   top_speed: float = 19.0) -> np.ndarray:
-    """(N,) float32 rewards of one tick (see the module's docstring)."""
+    """(N,) float32 rewards of one tick (see the module's docstring). The vector env's
+    compiled step computes the same per car (racer.env.batch.car_reward; a test holds the
+    two equal): change both."""
     if kind == "paper":
         reward = paper_reward(next_obs)
     elif kind == "progress":

@@ -43,8 +43,8 @@ from racer.car.params import (
     params_array,
 )
 from racer.car.physics import move_cars
-from racer.car.sensors import read_sensors, wall_clearance
 from racer.car.road import Road
+from racer.car.sensors import read_sensors, wall_clearance
 from racer.car.wallgrid import WallGrid
 from racer.errors import ActionError
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from racer.agents.pursuit import PursuitController
-from racer.car import fast, walk
+from racer.car import fast
 from racer.car.pack import TrackPack
 from racer.car.params import CAR_RADIUS, CarParams, params_array
 from racer.car.road import Road

@@ -11,6 +11,7 @@ import os
 
 import numpy as np
 
+from racer.car import walk
 from racer.car.params import (
     ACCELERATION,
     CAR_RADIUS,
@@ -22,8 +23,6 @@ from racer.car.params import (
     RAY_LENGTHS,
     ROTATION_SPEED,
 )
-
-from racer.car import walk
 
 try:
     if os.environ.get("RACER_NO_NUMBA"):
@@ -43,10 +42,11 @@ _MAX_RAY2 = MAX_RAY_LENGTH * MAX_RAY_LENGTH
 (ORIGIN_X, ORIGIN_Y, INV_CELL, NX, NY, CELL_BASE, CP_BASE, CP_COUNT, WALK, SEC_BASE, SEC_COUNT,
  QUAD_BASE, SEG_BASE, ALL_FIRST) = range(14)
 """Entries of a track's numbers as the compiled tick takes them: a grid's (WallGrid.meta,
-the first five: its origin, 1 / its cell size, its cells across and up) and, in a TrackPack's meta rows, where its cells and checkpoints begin in
-the packed arrays and how many checkpoints it has; whether its rays walk the road's quads
-(racer/car/walk.py), where its sections, quad lists and segments begin, how many sections
-it has, and where the list of all its segments begins (car/pack.py)."""
+the first five: its origin, 1 / its cell size, its cells across and up) and, in a
+TrackPack's meta rows, where its cells and checkpoints begin in the packed arrays and how
+many checkpoints it has; whether its rays walk the road's quads (racer/car/walk.py), where
+its sections, quad lists and segments begin, how many sections it has, and where the list
+of all its segments begins (car/pack.py)."""
 META_SIZE = 14
 
 
@@ -107,10 +107,11 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
 def _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs, sections,
           quad_start, quad_list, quads, obs, scratch):  # pragma: no cover - runs compiled
     """Car i's 5 readings at (x, y) facing rad (its cosine and sine given) into obs[i, :5],
-    on the track of this TrackPack meta row; returns its clearance where under CAR_RADIUS (above it, any value
-    above it). A walkable track's rays walk its quads (racer/car/walk.py); where they
-    cannot (the car is off the road), the rays scan every segment of the track. quads
-    (N,): the quad each car was in (a guess, checked; -1: none), updated."""
+    on the track of this TrackPack meta row; returns its clearance where under CAR_RADIUS
+    (above it, any value above it). A walkable track's rays walk its quads
+    (racer/car/walk.py); where they cannot (the car is off the road), the rays scan every
+    segment of the track. quads (N,): the quad each car was in (a guess, checked; -1:
+    none), updated."""
     first, last = _cell_range(x, y, cell_start, grid, int(grid[CELL_BASE]))
     if grid[WALK] == 0.0:
         return _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch)

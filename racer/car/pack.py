@@ -1,6 +1,6 @@
-"""The roads (racer/car/road.py) and checkpoints of several tracks packed into flat arrays, so that one
-compiled tick advances the cars of every track at once (car i reads the track of its slot,
-``track_index[i]``, through that slot's row of ``meta``).
+"""The roads (racer/car/road.py) and checkpoints of several tracks packed into flat arrays,
+so that one compiled tick advances the cars of every track at once (car i reads the track of
+its slot, ``track_index[i]``, through that slot's row of ``meta``).
 
 Each slot owns a region of every array, with some room to spare: replacing a slot's track
 (a vector env's sub-env resetting onto a new track) writes that region in place, and the

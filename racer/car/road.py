@@ -54,7 +54,8 @@ class Road:
         left, right = getattr(track, "left", None), getattr(track, "right", None)
         sections = (np.zeros((0, 4)) if left is None or right is None else
                     np.ascontiguousarray(np.column_stack([left, right]), dtype=np.float64))
-        if not (walk and fast.AVAILABLE and len(walls) == 2 * len(sections) and quads.walkable(sections)):
+        walks = walk and fast.AVAILABLE and len(walls) == 2 * len(sections)
+        if not (walks and quads.walkable(sections)):
             grid = WallGrid.build(walls)
             road = cls(grid.segments, grid.cell_start, grid.cell_segs, grid.origin_x,
                        grid.origin_y, grid.cell, grid.nx, grid.ny, np.zeros((0, 4)),

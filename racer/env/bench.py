@@ -26,7 +26,8 @@ def bench_env(envs: int = 64, seconds: float = 3.0, seed: int = 0,
     """Env-steps per second of racer's vector env (one World, one call) and of gymnasium's
     SyncVectorEnv over the same RaceEnv, side by side: `envs` sub-envs of racer/Race-v0
     (default arguments: a fresh training track each reset), autoreset on the next step,
-    timed in alternating blocks of a quarter second so a busy machine slows both alike.
+    timed in alternating blocks of a quarter second so a busy machine slows both alike,
+    after one untimed step each.
     Only ``step()`` is timed; the actions come from ``policy``: "steady" (steady_policy,
     from the observations) or "random" (uniform over the action space: most episodes end
     in a crash within 100 steps, so resets, each making a track, weigh in)."""
@@ -38,6 +39,7 @@ def bench_env(envs: int = 64, seconds: float = 3.0, seed: int = 0,
     timed = {}
     for name, vec in (("ours", ours), ("theirs", theirs)):
         obs, _ = vec.reset(seed=seed)
+        obs = vec.step(steady_policy(obs))[0]  # untimed: numba loads compiled code on a first call
         timed[name] = {"vec": vec, "obs": obs, "steps": 0, "wall": 0.0, "resets": 0}
     block = 0.25
     while sum(t["wall"] for t in timed.values()) < seconds:

@@ -3,7 +3,8 @@ stepped in one compiled call; what ``gymnasium.make_vec("racer/Race-v0", num_env
 returns. It behaves as gymnasium's ``SyncVectorEnv`` of N RaceEnvs does (a test holds the
 two equal in every autoreset mode), without the N Env objects, their wrappers and their N
 Worlds: a sub-env's reset puts its car back on the start of its own track, or of a new one,
-while the others race on (``World.reset_tracks``)."""
+while the others race on (``World.reset_tracks``). A step's rewards, ends and infos come
+from one compiled pass over the sub-envs (racer.env.batch), in fresh arrays every step."""
 
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from racer.car.params import CarParams
-from racer.env.batch import CentreLines, batched, car_infos
+from racer.env import batch
+from racer.env.batch import CentreLines, batched, car_infos, new_rows, step_infos
 from racer.env.race import (
     TRAIN_START,
     TRAIN_TRACKS,
@@ -30,7 +32,7 @@ from racer.env.race import (
     whole,
 )
 from racer.errors import ActionError
-from racer.reward import shaped_reward
+from racer.reward import REWARDS
 from racer.track import Track, generate_track
 from racer.world import EPISODE_TICKS, TICKS_PER_SECOND, TrackView, World, as_actions
 
@@ -38,6 +40,8 @@ AUTORESET_MODES = {**{mode.value: mode for mode in AutoresetMode},
                    **{mode.name.lower(): mode for mode in AutoresetMode}}
 """What autoreset_mode takes: an AutoresetMode, its value (SyncVectorEnv's "NextStep") or its
 name in lower case ("next_step")."""
+_MODES = {AutoresetMode.NEXT_STEP: batch.NEXT_STEP, AutoresetMode.SAME_STEP: batch.SAME_STEP,
+          AutoresetMode.DISABLED: batch.DISABLED}
 
 
 class RaceVectorEnv(VectorEnv):
@@ -118,10 +122,22 @@ class RaceVectorEnv(VectorEnv):
         self._seeds = np.zeros(self.num_envs, dtype=np.int64)  # (N,) of each one's track
         """The seed of the track each sub-env races: int64, or object where one has none."""
         self._generated: list[int | None] = [None] * self.num_envs  # its seed, if generated
-        self._lines = CentreLines(self.num_envs) if reward == "progress" else None
+        self._kernels = batch.KERNELS  # the step pass: compiled, or numpy without numba
+        self._lines = (CentreLines(self.num_envs, self._kernels) if reward == "progress"
+                       else None)
         self._position = np.zeros(self.num_envs)  # (N,) px along the line (progress)
+        self._progress = np.zeros(self.num_envs)  # (N,) px gained this step (progress)
         self._started = np.zeros(self.num_envs, dtype=bool)  # (N,) reset at least once
         self._ended = np.zeros(self.num_envs, dtype=bool)  # (N,) ended, not reset since
+        # What step() reads from the World only at resets: (batch.K, batch.BEGUN) rows.
+        self._per_env = np.ones((2, self.num_envs), dtype=np.int64)
+        self._restarts = np.zeros(self.num_envs, dtype=np.int64)  # the step pass's list
+        self._ready = False  # every sub-env reset at least once
+        self._any_ended = False  # some sub-env ended, not reset since (DISABLED's check)
+        self._shape = (self.num_envs, 2)
+        self._mode = _MODES[mode]
+        self._kind = REWARDS.index(reward)
+        self._top_speed = float(params.top_speed)
         self._renderer: Any = None
 
     @property
@@ -156,52 +172,67 @@ class RaceVectorEnv(VectorEnv):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         obs = self._restart(envs, choice)
         self._ended[mask] = False
+        self._any_ended = bool(self._ended.any())
         infos = self._infos(envs, np.zeros(len(envs), dtype=np.int64))
         return obs, batched(infos, None if len(envs) == n else envs, n)
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
-        n, mode = self.num_envs, self.autoreset_mode
-        actions = as_actions(actions, (n, 2), "actions")
-        finite = np.isfinite(actions).all(axis=1)
-        if not finite.all():
-            row = int(np.argmin(finite))
+        n, kernels = self.num_envs, self._kernels
+        if not (type(actions) is np.ndarray and actions.shape == self._shape
+                and actions.dtype.kind in "biuf"):  # else what as_actions takes, or raises
+            actions = as_actions(actions, self._shape, "actions")
+        actions = np.ascontiguousarray(actions, dtype=np.float64)
+        row = kernels.first_bad_row(actions)
+        if row >= 0:
             raise ActionError(f"actions: row {row} is {actions[row].tolist()}; steer and "
                               "throttle must be finite numbers")
-        if mode == AutoresetMode.DISABLED and self._ended.any():
+        if self._any_ended and self._mode == batch.DISABLED:
             raise ResetNeeded(f"sub-envs {np.flatnonzero(self._ended).tolist()} have ended "
                               "and autoreset_mode is disabled: reset them "
                               "(reset(options={'reset_mask': mask})) before step()")
-        if not self._started.all():
+        if not self._ready:
             raise ResetNeeded("call reset() before step()")
         # NEXT_STEP: an ended sub-env resets now instead of stepping (its action ignored);
         # its car steps with the others (one call for all), and that step is thrown away.
-        waiting = self._ended if mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
-        result = self.world.step(actions)
-        rewards = self._rewards(result)
-        terminated = result.crashed.copy()
-        truncated = (self.world.track_ticks >= self.max_ticks) & ~terminated
-        rewards[waiting] = 0.0
-        terminated[waiting] = truncated[waiting] = False
-        obs, infos, restart = result.obs, {}, np.flatnonzero(waiting)
-        if mode == AutoresetMode.SAME_STEP:
-            restart = np.flatnonzero(terminated | truncated)
-            if len(restart):
-                final_obs = np.full(n, None, dtype=object)
-                final_obs[restart] = list(obs[restart])
-                ended = np.zeros(n, dtype=bool)
-                ended[restart] = True
-                final = batched(self._infos(restart, result.gained[restart]), restart, n)
-                infos = {"final_obs": final_obs, "_final_obs": ended, "final_info": final,
-                         "_final_info": ended.copy()}
-        gained = result.gained.copy()
-        if len(restart):
+        w = self.world
+        result = w.step(actions)
+        if self._lines is not None:
+            self._lines.step(w.x, w.y, self._position, self._progress)
+        ints, floats, flags = new_rows(n)
+        restarts, ended, finished = kernels.step_rows(
+            result.gained, result.crashed, result.obs, w.alive, w.score, w.x, w.y, w.angle,
+            w.speed, w.tick, self._per_env, self._ended, self._progress, self._mode,
+            self._kind, self.max_ticks, self.crash_penalty, self._top_speed, self._restarts,
+            ints, floats, flags)
+        self._any_ended = ended > 0
+        obs, finals = result.obs, None
+        if restarts:
+            restart = self._restarts[:restarts].copy()
+            if self._mode == batch.SAME_STEP:
+                last = step_infos(ints, floats, flags, self._seeds, finished)
+                finals = self._finals(restart, obs, last)
             obs = self._restart(restart, None)
-            gained[restart] = 0  # the info of a reset, as RaceEnv's reset gives it
-        infos = batched(self._infos(None, gained), None, n, infos)
-        if mode != AutoresetMode.SAME_STEP:
-            self._ended = terminated | truncated
-        return obs, rewards, terminated, truncated, infos
+            kernels.restart_rows(restart, w.tick, w.alive, w.score, w.x, w.y, w.angle,
+                                 w.speed, self._per_env, ints, floats, flags)
+        infos = step_infos(ints, floats, flags, self._seeds, finished)
+        if finals is not None:
+            infos = {**finals, **infos}
+        return (obs, floats[batch.REWARD], flags[batch.TERMINATED], flags[batch.TRUNCATED],
+                infos)
+
+    def _finals(self, restart: np.ndarray, obs: np.ndarray,
+                infos: dict[str, Any]) -> dict[str, Any]:
+        """SAME_STEP's infos of the sub-envs ``restart`` that ended this step: their last
+        observations and infos (``infos``: this step's before they reset)."""
+        n = self.num_envs
+        final_obs = np.full(n, None, dtype=object)
+        final_obs[restart] = list(obs[restart])
+        ended = np.zeros(n, dtype=bool)
+        ended[restart] = True
+        final = batched({key: infos[key][restart] for key in batch.INFO_KEYS}, restart, n)
+        return {"final_obs": final_obs, "_final_obs": ended, "final_info": final,
+                "_final_info": ended.copy()}
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """``"rgb_array"``: one frame (400, 640, 3) uint8 per sub-env; else None."""
@@ -256,24 +287,15 @@ class RaceVectorEnv(VectorEnv):
         else:
             obs = self.world.reset_tracks(envs, tracks)
         self._started[envs] = True
+        self._ready = bool(self._started.all())
+        w = self.world
+        self._per_env[batch.K] = w.checkpoint_count
+        self._per_env[batch.BEGUN] = w.tick - w.track_ticks
         if self._lines is not None:
             for i, track in zip(envs.tolist(), tracks, strict=True):
                 self._lines.set(i, track)
-            w = self.world
             self._position[envs] = self._lines.position(envs, w.x[envs], w.y[envs])
         return obs
-
-    def _rewards(self, result) -> np.ndarray:
-        """(N,) float64: every car's reward of this tick (RaceEnv's, racer.reward)."""
-        progress = None
-        if self._lines is not None:
-            envs, w = np.arange(self.num_envs), self.world
-            position = self._lines.position(envs, w.x, w.y)
-            progress = self._lines.gained(envs, self._position, position)
-            self._position = position
-        return shaped_reward(self.reward_kind, result.obs, progress, result.gained,
-                             result.crashed, self.crash_penalty, self.car.top_speed
-                             ).astype(np.float64)
 
     def _infos(self, envs: np.ndarray | None, gained: np.ndarray) -> dict[str, np.ndarray]:
         """RaceEnv's infos of sub-envs ``envs`` (None: all), racer.env.batch.car_infos."""
