@@ -42,6 +42,10 @@ then every one of its segments, for the scan of a car outside the road), checkpo
 sections, quad_start and quad_list."""
 
 
+_COUNT = np.arange(1 << 16)
+"""0, 1, 2, ...: the list of a slot's segments is these plus its first row."""
+
+
 def _sizes(road: Road, checkpoints: np.ndarray) -> np.ndarray:
     """(ARRAYS,) what a slot needs of each array."""
     return np.array([len(road.segments), len(road.cell_start),
@@ -113,19 +117,20 @@ class TrackPack:
     def _write(self, slot: int) -> None:
         road, checkpoints = self._sources[slot]
         s0, c0, z0, p0, q0, u0, l0 = self._start[slot].tolist()
-        m, c, _, k, n_sec, u, n_quads = _sizes(road, checkpoints).tolist()
-        z = len(road.cell_segs)
+        m, c, z, k = (len(road.segments), len(road.cell_start), len(road.cell_segs),
+                      len(checkpoints))
+        n_sec, u, n_quads = len(road.sections), len(road.quad_start), len(road.quad_list)
+        count = _COUNT[:m - 1] if m - 1 <= len(_COUNT) else np.arange(m - 1)
         self.segments[s0:s0 + m] = road.segments
-        self.cell_start[c0:c0 + c] = road.cell_start + z0
-        self.cell_segs[z0:z0 + z] = road.cell_segs + s0
-        self.cell_segs[z0 + z:z0 + z + m - 1] = np.arange(s0, s0 + m - 1)
+        np.add(road.cell_start, z0, out=self.cell_start[c0:c0 + c])
+        np.add(road.cell_segs, s0, out=self.cell_segs[z0:z0 + z])
+        np.add(count, s0, out=self.cell_segs[z0 + z:z0 + z + m - 1])
         self.checkpoints[p0:p0 + k] = checkpoints
         self.sections[q0:q0 + n_sec] = road.sections
-        self.quad_start[u0:u0 + u] = road.quad_start + l0
+        np.add(road.quad_start, l0, out=self.quad_start[u0:u0 + u])
         self.quad_list[l0:l0 + n_quads] = road.quad_list
-        row = self.meta[slot]
-        row[[ORIGIN_X, ORIGIN_Y, INV_CELL, NX, NY]] = (road.origin_x, road.origin_y, 1 / road.cell,
-                                                   road.nx, road.ny)
-        row[[CELL_BASE, CP_BASE, CP_COUNT]] = (c0, p0, k)
-        row[[WALK, SEC_BASE, SEC_COUNT, QUAD_BASE, SEG_BASE, ALL_FIRST]] = (
-            float(road.walkable), q0, n_sec, u0, s0, z0 + z)
+        row = {ORIGIN_X: road.origin_x, ORIGIN_Y: road.origin_y, INV_CELL: 1.0 / road.cell,
+               NX: road.nx, NY: road.ny, CELL_BASE: c0, CP_BASE: p0, CP_COUNT: k,
+               WALK: float(road.walkable), SEC_BASE: q0, SEC_COUNT: n_sec, QUAD_BASE: u0,
+               SEG_BASE: s0, ALL_FIRST: z0 + z}
+        self.meta[slot] = [row[j] for j in range(META_SIZE)]
