@@ -90,14 +90,15 @@ def port_point(edge: Edge, slot: int) -> np.ndarray:
     raise ValueError(f"unknown edge {edge!r}; expected one of {EDGES}")
 
 
+_EDGE_OF_STEP: dict[tuple[int, int], Edge] = {
+    (1, 0): "right", (-1, 0): "left", (0, 1): "top", (0, -1): "bottom"
+}
+
+
 def edge_towards(cell: tuple[int, int], other: tuple[int, int]) -> Edge:
     """The edge of ``cell`` shared with the neighbouring cell ``other``."""
-    dc, dr = other[0] - cell[0], other[1] - cell[1]
-    table: dict[tuple[int, int], Edge] = {
-        (1, 0): "right", (-1, 0): "left", (0, 1): "top", (0, -1): "bottom"
-    }
     try:
-        return table[(dc, dr)]
+        return _EDGE_OF_STEP[(other[0] - cell[0], other[1] - cell[1])]
     except KeyError:
         raise ValueError(f"cells {cell} and {other} are not neighbours") from None
 

@@ -98,6 +98,33 @@ class Track:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         self.bounds = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
 
+    @classmethod
+    def _generated(
+        cls,
+        left: np.ndarray,
+        right: np.ndarray,
+        centerline: np.ndarray,
+        gates: np.ndarray,
+        checkpoints: np.ndarray,
+        walls: np.ndarray,
+        lap_length: float,
+        spawn: tuple[float, float, float],
+        bounds: tuple[float, float, float, float],
+        *,
+        name: str,
+        seed: int | None,
+        cells: tuple[tuple[int, int], ...],
+    ) -> Track:
+        """A track from arrays computed as the constructor computes them (read-only float64,
+        C-contiguous), without its checks: for the generator's tracks, valid by
+        construction (tests build them through the constructor too and validate them)."""
+        track = cls.__new__(cls)
+        track.left, track.right, track.gates = left, right, gates
+        track.name, track.seed, track.cells = name, seed, cells
+        track._checkpoints, track.centerline, track.lap_length = checkpoints, centerline, lap_length
+        track._walls, track.spawn, track.bounds = walls, spawn, bounds
+        return track
+
     # ------------------------------------------------------------------ views
 
     @property
