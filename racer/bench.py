@@ -50,11 +50,13 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         ticks += 1
         obs = result.obs
         over = None
+        timed_out = world.tick >= timeout
         if tracks == 1:  # today's loop: over when every car has crashed or time is up
-            over = np.ones(1, bool) if world.n_alive == 0 or world.tick >= timeout else None
-        elif world.tick >= timeout or result.crashed.any():  # a track may be over
+            over = np.ones(1, bool) if world.n_alive == 0 or timed_out else None
+        elif timed_out or world.n_alive < live:  # a track may be over (a car crashed)
             over = ~world.alive.reshape(tracks, cars).any(axis=1)
-            over |= world.track_ticks >= EPISODE_TICKS
+            if timed_out:
+                over |= world.track_ticks >= EPISODE_TICKS
         if over is not None and over.any():
             episodes += int(over.sum())
             if time.perf_counter() >= deadline:
