@@ -328,7 +328,6 @@ class TrackView:
         self.world = world
         self.index = index
         self.track = world.tracks[index]
-        self.grid = world.roads[index].wall_grid
         self.checkpoints = world._checkpoints[index]
         self._cars = world._cars[index]
         self.n_cars = len(world._all[self._cars])
@@ -338,6 +337,11 @@ class TrackView:
         if name in _PER_CAR:
             return getattr(self.world, name)[self._cars]
         raise AttributeError(name)
+
+    @property
+    def grid(self) -> WallGrid:
+        """The track's wall grid (built on first use: the compiled tick does not read it)."""
+        return self.world.roads[self.index].wall_grid
 
     @property
     def tick(self) -> int:
