@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from racer.agents import mlp
 from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size
 
 
@@ -57,3 +58,27 @@ def test_random_weights_are_uniform_in_the_scale():
 def test_genomes_that_do_not_fit_the_shape_are_refused():
     with pytest.raises(ValueError, match="do not fit"):
         MLPPopulation(np.zeros((4, 47)))
+
+
+KERNEL_SHAPES = [((6, 4, 4, 2), False), ((6, 4, 4, 2), True), ((6, 8, 2), True),
+                 ((6, 16, 16, 16, 2), True), ((6, 5, 3, 2), False), ((6, 2), False)]
+
+
+@pytest.mark.skipif(not mlp.NUMBA, reason="the compiled kernels need numba")
+@pytest.mark.parametrize("hidden", HIDDEN)
+@pytest.mark.parametrize("shape,biases", KERNEL_SHAPES)
+def test_the_shape_kernels_equal_the_generic_loop_bit_for_bit(shape, biases, hidden):
+    rng = np.random.default_rng(7)
+    population = MLPPopulation.random(rng, 64, shape, scale=2.0, biases=biases, hidden=hidden)
+    sizes = np.array(shape, dtype=np.int64)
+    for dtype, order in ((np.float32, "C"), (np.float64, "C"), (np.float32, "F")):
+        obs = np.asarray(rng.random((64, 6)), dtype=dtype, order=order)
+        for as_actions in (False, True):
+            generic = np.empty((64, shape[-1]))
+            mlp._forward(population.genomes, sizes, biases, HIDDEN.index(hidden), obs, generic,
+                         as_actions)
+            ours = population.act(obs) if as_actions else population.forward(obs)
+            assert ours.tobytes() == generic.tobytes()
+    with np.errstate(over="ignore"):  # exp of a large sum: a sigmoid of 0, as in the loops
+        reference = population.forward_numpy(obs)
+    np.testing.assert_allclose(population.forward(obs), reference, rtol=0, atol=1e-12)

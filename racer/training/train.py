@@ -5,6 +5,7 @@ generation or episode into it as it ends."""
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -18,7 +19,10 @@ from racer.training.rundir import TRACK, RunDir
 from racer.training.session import VALIDATION_COLUMN, Session, history_columns
 
 PLOT_EVERY = 25
-"""Rows between two redraws of history.png while a run goes on."""
+"""While a run goes on, history.png is redrawn after every PLOT_EVERY-th row that comes
+PLOT_SECONDS or more after the last redraw."""
+PLOT_SECONDS = 10.0
+"""A redraw takes about 0.15 s: 5% of the time of 25 EA generations at 8 a second."""
 
 
 @dataclass
@@ -108,11 +112,15 @@ def go(run: Run, on_row: Callable[[dict], None] | None = None,
     its model and state; history.png is redrawn now and then and at the end, and then the
     directory's lock is released, however the run ends."""
     session, run_dir = run.session, run.run_dir
+    plotted = time.perf_counter()
 
     def record(row: dict) -> None:
+        nonlocal plotted
         run_dir.record(row, session.brain)
-        if row["index"] % PLOT_EVERY == PLOT_EVERY - 1:
+        if (row["index"] % PLOT_EVERY == PLOT_EVERY - 1
+                and time.perf_counter() - plotted >= PLOT_SECONDS):
             run_dir.plot(session.history)
+            plotted = time.perf_counter()
         if on_row is not None:
             on_row(row)
 
