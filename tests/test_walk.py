@@ -174,3 +174,11 @@ def test_clearance_lists_hold_every_wall_within_a_car_radius():
                     / (e * e).sum(axis=1), 0, 1)
         d = np.hypot(px - a[:, 0] - u * e[:, 0], py - a[:, 1] - u * e[:, 1])
         assert set(np.flatnonzero(d < CAR_RADIUS + 1.0).tolist()) <= listed
+
+
+@settings(max_examples=2000, deadline=None)
+@given(angle=st.one_of(st.floats(-720.0, 720.0), st.floats(allow_nan=False, allow_infinity=False),
+                       st.sampled_from([0.0, -0.0, 360.0, -360.0, 720.0, -1e-300,
+                                        359.99999999999994])))
+def test_the_ticks_angle_wrap_is_pythons_modulo_bit_for_bit(angle):
+    assert np.float64(fast.wrap(angle)).tobytes() == np.float64(angle % 360.0).tobytes()

@@ -130,6 +130,18 @@ def _read(i, x, y, rad, cos_a, sin_a, grid, segments, cell_start, cell_segs, sec
     return _scan(i, x, y, rad, every, every + 2 * p, segments, cell_segs, obs, scratch)
 
 
+def _wrap(angle):  # pragma: no cover - runs compiled
+    """angle % 360.0 bit for bit (Python's float modulo), without fmod's cost where a turn
+    took it at most once round: within one turn of [0, 360) the subtraction is exact."""
+    if 0.0 < angle < 360.0:
+        return angle
+    if 360.0 <= angle < 720.0:
+        return angle - 360.0
+    if -360.0 < angle < 0.0:
+        return angle + 360.0
+    return angle % 360.0
+
+
 def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma: no cover
     """obs (N, 6) for every car where it stands, on one grid (WallGrid's arrays and meta):
     readings and speed / max_speed."""
@@ -173,7 +185,7 @@ def _tick(state, alive, score, params, actions, track_index, tracks, segments, c
         throttle = min(max(actions[i, 1], 0.0), 1.0)
         speed = (min(state[3, i] + params[ACCELERATION, i] * throttle, params[MAX_SPEED, i])
                  * params[FRICTION, i])
-        angle = (state[2, i] + params[ROTATION_SPEED, i] * steer) % 360.0
+        angle = _wrap(state[2, i] + params[ROTATION_SPEED, i] * steer)
         rad = angle * _DEG
         cos_a, sin_a = math.cos(rad), math.sin(rad)
         x = state[0, i] + speed * cos_a
@@ -205,6 +217,7 @@ if AVAILABLE:
     # arrays it is passed (two atomic operations an array a call, more than a walk costs).
     _borrow = njit(cache=True, nogil=True, _nrt=False)
     _cell_range = _borrow(_cell_range)
+    wrap = _wrap = _borrow(_wrap)
     _scan = _borrow(_scan)
     # walk.py's functions, compiled where they are (they call each other by name there)
     for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_side", "locate",
@@ -215,7 +228,7 @@ if AVAILABLE:
     sense_cars = _borrow(_sense_cars)
     tick = _borrow(_tick)
 else:
-    sense = sense_cars = tick = None
+    sense = sense_cars = tick = wrap = None
 
 
 def _grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover
