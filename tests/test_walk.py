@@ -182,3 +182,19 @@ def test_clearance_lists_hold_every_wall_within_a_car_radius():
                                         359.99999999999994])))
 def test_the_ticks_angle_wrap_is_pythons_modulo_bit_for_bit(angle):
     assert np.float64(fast.wrap(angle)).tobytes() == np.float64(angle % 360.0).tobytes()
+
+
+@pytest.mark.parametrize("gates", ["rectangle", "tile loop", "long gap"])
+def test_gate_csv_tracks_read_the_same_walking_or_scanning(gates, tmp_path):
+    from test_track_csv import rectangle_gates, tile_loop_gates, write_csv
+
+    from racer.track import Track
+
+    made = {"rectangle": rectangle_gates, "tile loop": tile_loop_gates,
+            "long gap": lambda: tile_loop_gates(single=0)}[gates]()
+    track = Track.from_gates_csv(write_csv(tmp_path / "t.csv", made))
+    rng = np.random.default_rng(4)
+    x, y, angle = road_points(track, rng, 3000)
+    nx, ny, na = road_points(track, rng, 2000, margin=0.2)
+    assert_same([track], np.r_[x, nx], np.r_[y, ny], np.r_[angle, na],
+                np.zeros(5000, np.int64))
