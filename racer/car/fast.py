@@ -77,9 +77,7 @@ def _scan(i, x, y, rad, first, last, segments, cell_segs, obs, scratch):  # prag
         j = cell_segs[k]
         ax, ay, ex, ey = segments[j, 0], segments[j, 1], segments[j, 4], segments[j, 5]
         wx, wy = x - ax, y - ay
-        u = min(max((wx * ex + wy * ey) * segments[j, 6], 0.0), 1.0)
-        dx, dy = wx - u * ex, wy - u * ey
-        distance2 = dx * dx + dy * dy
+        distance2 = walk.distance2(wx, wy, ex, ey, segments[j, 6])
         nearest2 = min(nearest2, distance2)
         if distance2 > _MAX_RAY2:
             continue
@@ -221,7 +219,7 @@ if AVAILABLE:
     _scan = _borrow(_scan)
     # walk.py's functions, compiled where they are (they call each other by name there)
     for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_side", "locate",
-                  "rays", "clearance", "walkable"):
+                  "rays", "clearance", "walkable", "distance2"):
         setattr(walk, _name, _borrow(getattr(walk, _name)))
     _read = _borrow(_read)
     sense = _compile(_sense)

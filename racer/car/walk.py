@@ -172,12 +172,17 @@ def clearance(x, y, first, last, segments, cell_segs):  # pragma: no cover - run
     nearest2 = np.inf
     for k in range(first, last):
         j = cell_segs[k]
-        ax, ay, ex, ey = segments[j, 0], segments[j, 1], segments[j, 4], segments[j, 5]
-        wx, wy = x - ax, y - ay
-        u = min(max((wx * ex + wy * ey) * segments[j, 6], 0.0), 1.0)
-        dx, dy = wx - u * ex, wy - u * ey
-        nearest2 = min(nearest2, dx * dx + dy * dy)
+        nearest2 = min(nearest2, distance2(x - segments[j, 0], y - segments[j, 1],
+                                           segments[j, 4], segments[j, 5], segments[j, 6]))
     return math.sqrt(nearest2)
+
+
+def distance2(wx, wy, ex, ey, inverse):  # pragma: no cover - runs compiled
+    """Squared distance (px^2) to a segment from a point (wx, wy) off its start, the segment
+    running (ex, ey) with inverse = 1 / its squared length: the tick's one formula."""
+    u = min(max((wx * ex + wy * ey) * inverse, 0.0), 1.0)
+    dx, dy = wx - u * ex, wy - u * ey
+    return dx * dx + dy * dy
 
 
 def quad_lists(sections, origin_x, origin_y, size, nx, ny):  # pragma: no cover
