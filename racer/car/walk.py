@@ -126,18 +126,6 @@ def rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments, seg0, obs):  # pra
         at = q
         reading = -1.0  # given up, unless the walk ends
         for _ in range(MAX_STEPS):
-            if sr0 <= 0.0 < sr1 or sl1 <= 0.0 < sl0:  # V1 -> V2 or V3 -> V0: a wall
-                j = (seg0 + p if sr0 <= 0.0 < sr1 else seg0) + at
-                reading, v = _hit(x, y, rdx, rdy, segments[j, 0], segments[j, 1],
-                                  segments[j, 4], segments[j, 5], 1.0)
-                if not ENDS <= v <= 1.0 - ENDS:
-                    # through (or next to) a vertex: the scan reads the wall's neighbouring
-                    # segments too, and its rounding may pick either (well inside the
-                    # segment, none can be hit nearer: they lie in other quads)
-                    for k in (j - at + _before(at, p), j - at + _after(at, p)):
-                        reading, _ = _hit(x, y, rdx, rdy, segments[k, 0], segments[k, 1],
-                                          segments[k, 4], segments[k, 5], reading)
-                break
             if sr1 <= 0.0 < sl1:  # V2 -> V3: on to the quad ahead, unless the ray ends here
                 if (lx1 - rx1) * (ey - ry1) - (ly1 - ry1) * (ex - rx1) >= 0.0:
                     reading = 1.0
@@ -148,7 +136,8 @@ def rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments, seg0, obs):  # pra
                 lx1, ly1 = sections[b, LX], sections[b, LY]
                 rx1, ry1 = sections[b, RX], sections[b, RY]
                 sl1, sr1 = _side(rdx, rdy, lx1, ly1, x, y), _side(rdx, rdy, rx1, ry1, x, y)
-            elif sl0 <= 0.0 < sr0:  # V0 -> V1: back to the quad behind, unless it ends here
+                continue
+            if sl0 <= 0.0 < sr0:  # V0 -> V1: back to the quad behind, unless it ends here
                 if (rx0 - lx0) * (ey - ly0) - (ry0 - ly0) * (ex - lx0) >= 0.0:
                     reading = 1.0
                     break
@@ -158,8 +147,24 @@ def rays(i, x, y, cos_a, sin_a, q, sections, s0, p, segments, seg0, obs):  # pra
                 lx0, ly0 = sections[a, LX], sections[a, LY]
                 rx0, ry0 = sections[a, RX], sections[a, RY]
                 sl0, sr0 = _side(rdx, rdy, lx0, ly0, x, y), _side(rdx, rdy, rx0, ry0, x, y)
+                continue
+            if sr0 <= 0.0 < sr1:  # V1 -> V2: the right wall
+                first = seg0 + p
+            elif sl1 <= 0.0 < sl0:  # V3 -> V0: the left wall
+                first = seg0
             else:
                 break  # no edge leads out: (x, y) is not inside the quad
+            j = first + at
+            reading, v = _hit(x, y, rdx, rdy, segments[j, 0], segments[j, 1],
+                              segments[j, 4], segments[j, 5], 1.0)
+            if not ENDS <= v <= 1.0 - ENDS:
+                # through (or next to) a vertex: the scan reads the wall's neighbouring
+                # segments too, and its rounding may pick either (well inside the
+                # segment, none can be hit nearer: they lie in other quads)
+                for k in (first + _before(at, p), first + _after(at, p)):
+                    reading, _ = _hit(x, y, rdx, rdy, segments[k, 0], segments[k, 1],
+                                      segments[k, 4], segments[k, 5], reading)
+            break
         if reading < 0.0:
             return False
         obs[i, r] = reading
