@@ -33,6 +33,7 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
     n = cars * tracks
     world = World([generate_track(seed + t) for t in range(tracks)], n, backend=backend)
     brains = MLPPopulation.random(rng, n)
+    shape = (cars, brains.genomes.shape[1])
     for _ in range(20):  # compile and warm the caches outside the timing
         world.step(brains.act(world.observe()))
 
@@ -45,30 +46,27 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
     deadline = start + seconds
     while True:
         live = world.n_alive
-        result = world.step(brains.act(obs))
+        result = world.step(brains.act(obs, world.alive))
         car_steps += live
         ticks += 1
         obs = result.obs
-        over = None
         timed_out = world.tick >= timeout
+        ended = None
         if tracks == 1:  # today's loop: over when every car has crashed or time is up
-            over = np.ones(1, bool) if world.n_alive == 0 or timed_out else None
+            ended = [0] if world.n_alive == 0 or timed_out else None
         elif timed_out or world.n_alive < live:  # a track may be over (a car crashed)
-            over = ~world.alive.reshape(tracks, cars).any(axis=1)
-            if timed_out:
-                over |= world.track_ticks >= EPISODE_TICKS
-        if over is not None and over.any():
-            episodes += int(over.sum())
+            ended = _over(world, cars, timed_out)
+        if ended:
+            episodes += len(ended)
             if time.perf_counter() >= deadline:
                 break
-            ended = np.flatnonzero(over).tolist()
             began = time.perf_counter()
             fresh = [generate_track(track_seed + 1 + j) for j in range(len(ended))]
             track_seed += len(ended)
             obs = world.reset_tracks(ended, fresh)
             new_tracks_s += time.perf_counter() - began
-            for t in ended:
-                brains.genomes[t * cars:(t + 1) * cars] = MLPPopulation.random(rng, cars).genomes
+            for t in ended:  # as MLPPopulation.random draws them
+                brains.genomes[t * cars:(t + 1) * cars] = rng.uniform(-0.5, 0.5, size=shape)
             timeout = world.tick - int(world.track_ticks.max()) + EPISODE_TICKS
         elif ticks % 256 == 0 and time.perf_counter() >= deadline:
             break
@@ -84,6 +82,15 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         "new_tracks_s": round(new_tracks_s, 3),
         "backend": world.backend,
     }
+
+
+def _over(world: World, cars: int, timed_out: bool) -> list[int]:
+    """The tracks of a bench World (``cars`` cars each) whose cars have all crashed or, when
+    ``timed_out``, whose time is up."""
+    alive = world.alive.tobytes()  # a byte a car: is there a live one in each track's block?
+    late = (world.track_ticks >= EPISODE_TICKS).tolist() if timed_out else None
+    return [t for t in range(world.n_tracks)
+            if alive.find(1, t * cars, (t + 1) * cars) < 0 or (late is not None and late[t])]
 
 
 def checked(*, cars: int, seconds: float, seed: int, tracks: int, envs: int) -> None:

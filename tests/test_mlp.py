@@ -82,3 +82,26 @@ def test_the_shape_kernels_equal_the_generic_loop_bit_for_bit(shape, biases, hid
     with np.errstate(over="ignore"):  # exp of a large sum: a sigmoid of 0, as in the loops
         reference = population.forward_numpy(obs)
     np.testing.assert_allclose(population.forward(obs), reference, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("shape,biases", KERNEL_SHAPES)
+def test_live_rows_act_as_all_rows_and_the_others_get_zeros(shape, biases, monkeypatch):
+    rng = np.random.default_rng(8)
+    population = MLPPopulation.random(rng, 50, shape, biases=biases)
+    obs = rng.random((50, 6)).astype(np.float32)
+    live = rng.random(50) < 0.6
+    for numba_on in (mlp.NUMBA, False):  # the kernels, then the numpy path
+        monkeypatch.setattr(mlp, "NUMBA", numba_on)
+        every = population.act(obs)
+        some = population.act(obs, live)
+        assert some[live].tobytes() == every[live].tobytes()
+        assert (some[~live] == 0.0).all()
+        assert population.act(obs, np.ones(50, bool)).tobytes() == every.tobytes()
+
+
+def test_a_live_mask_of_the_wrong_shape_or_type_is_refused():
+    population = MLPPopulation.random(np.random.default_rng(9), 5)
+    obs = np.zeros((5, 6))
+    for bad in (np.ones(4, bool), np.ones(5), np.ones((5, 1), bool)):
+        with pytest.raises(ValueError, match="live"):
+            population.act(obs, bad)

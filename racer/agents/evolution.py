@@ -97,9 +97,12 @@ class Evolution(Brain):
         self._world = world
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        # Crashed cars do not move: their networks are not run (their rows get zeros).
+        world = self._world
+        live = world.alive if world is not None and world.n_cars == len(obs) else None
         if len(obs) == self.n_cars:
-            return self.population.act(obs)
-        return self._tiles(len(obs) // self.n_cars).act(obs)
+            return self.population.act(obs, live)
+        return self._tiles(len(obs) // self.n_cars).act(obs, live)
 
     def _tiles(self, k: int) -> MLPPopulation:
         """The population repeated k times, one copy per round raced at once (parallel

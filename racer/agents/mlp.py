@@ -100,9 +100,9 @@ class MLPPopulation:
 
     def forward(self, obs: np.ndarray) -> np.ndarray:
         """(N, out) sigmoid outputs of network i on obs[i], for obs (N, in)."""
-        return self._run(obs, False)
+        return self._run(obs, False, _EVERY_ROW)
 
-    def _run(self, obs: np.ndarray, as_actions: bool) -> np.ndarray:
+    def _run(self, obs: np.ndarray, as_actions: bool, live: np.ndarray) -> np.ndarray:
         if NUMBA:
             # float32 rows go in as they are: the kernel widens each value exactly
             if obs.dtype is not _FLOAT32 or not obs.flags.c_contiguous:
@@ -110,11 +110,13 @@ class MLPPopulation:
             if self._kernel is None:
                 self._kernel = _kernel(self.shape, self.biases, self._hidden)
             out = np.empty((len(self.genomes), self.shape[-1]))
-            self._kernel(self.genomes, obs, out, as_actions)
+            self._kernel(self.genomes, obs, out, as_actions, live)
             return out
         out = self.forward_numpy(obs)
         if as_actions:
             out[:, 0] = 2.0 * out[:, 0] - 1.0
+        if len(live):
+            out[~live] = 0.0
         return out
 
     def forward_numpy(self, obs: np.ndarray) -> np.ndarray:
@@ -129,9 +131,21 @@ class MLPPopulation:
                 h = _activate(h, self.hidden)
         return 1.0 / (1.0 + np.exp(-h[:, 0, :]))
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """(N, 2) actions: steer = 2 * out0 - 1, throttle = out1."""
-        return self._run(obs, True)
+    def act(self, obs: np.ndarray, live: np.ndarray | None = None) -> np.ndarray:
+        """(N, 2) actions: steer = 2 * out0 - 1, throttle = out1. live: optional (N,) bool,
+        the cars that will move (World.alive); the other rows get (0, 0) without running
+        their networks, which a World ignores for cars that have crashed."""
+        if live is None:
+            return self._run(obs, True, _EVERY_ROW)
+        live = np.asarray(live)
+        if live.dtype != np.bool_ or live.shape != (len(self.genomes),):
+            raise ValueError(f"live: {live.dtype} {live.shape}; expected bool "
+                             f"({len(self.genomes)},)")
+        return self._run(obs, True, live)
+
+
+_EVERY_ROW = np.ones(0, dtype=bool)
+"""The `live` that runs every network (an empty mask)."""
 
 
 def _activate(h: np.ndarray, name: str) -> np.ndarray:
@@ -209,10 +223,15 @@ def _sized(shape, biases, hidden):
     layers = tuple(layers)
     width, n_first, n_last = max(shape), shape[0], shape[-1]
 
-    def forward(genomes, obs, out, as_actions):  # pragma: no cover - runs compiled
+    def forward(genomes, obs, out, as_actions, live):  # pragma: no cover - runs compiled
         a = np.empty(width)
         b = np.empty(width)
+        every = live.shape[0] == 0
         for i in range(genomes.shape[0]):
+            if not (every or live[i]):
+                for j in range(n_last):
+                    out[i, j] = 0.0
+                continue
             g = genomes[i]
             for k in range(n_first):
                 a[k] = obs[i, k]
@@ -239,8 +258,12 @@ def _unrolled_6442(hidden):
     """The forward of the default networks, 6-4-4-2 without biases, written out: each sum in
     _forward_loop's order, from 0.0, values in registers (a third of its time)."""
 
-    def forward(genomes, obs, out, as_actions):  # pragma: no cover - runs compiled
+    def forward(genomes, obs, out, as_actions, live):  # pragma: no cover - runs compiled
+        every = live.shape[0] == 0
         for i in range(genomes.shape[0]):
+            if not (every or live[i]):
+                out[i, 0] = out[i, 1] = 0.0
+                continue
             w = genomes[i]
             x0, x1, x2 = float(obs[i, 0]), float(obs[i, 1]), float(obs[i, 2])
             x3, x4, x5 = float(obs[i, 3]), float(obs[i, 4]), float(obs[i, 5])
@@ -265,7 +288,8 @@ def _unrolled_6442(hidden):
 
 @functools.cache
 def _kernel(shape: tuple[int, ...], biases: bool, hidden: int):
-    """The compiled forward(genomes, obs, out, as_actions) of networks ``shape``;
+    """The compiled forward(genomes, obs, out, as_actions, live) of networks ``shape``
+    (live: the rows to run, or empty for all; the others get zeros);
     numba caches one per shape on disk (the closure's constants are in its key)."""
     plain = shape == (6, 4, 4, 2) and not biases
     return _compile(_unrolled_6442(hidden) if plain else _sized(shape, biases, hidden))
