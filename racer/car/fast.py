@@ -300,9 +300,29 @@ def _build_grid(walls, radius, size, far):  # pragma: no cover - runs compiled
     return segments, cell_start, cell_segs, origin_x, origin_y, nx, ny
 
 
+def _build_road(walls, left, right, radius, size, far):  # pragma: no cover - runs compiled
+    """Road.build's compiled part, in one call: for walls (M, 4) and the cross-sections'
+    left and right points (P, 2), (walkable, sections (P, 4)) and, where it walks,
+    build_grid's seven and quad_lists' two (where not, empty ones)."""
+    p = left.shape[0]
+    sections = np.empty((p, 4))
+    for q in range(p):
+        sections[q, 0], sections[q, 1] = left[q, 0], left[q, 1]
+        sections[q, 2], sections[q, 3] = right[q, 0], right[q, 1]
+    if not walk.walkable(sections):
+        empty = np.zeros(0, dtype=np.int64)
+        return (False, sections, np.zeros((0, 7)), empty, empty, 0.0, 0.0, 0, 0, empty, empty)
+    segments, cell_start, cell_segs, origin_x, origin_y, nx, ny = build_grid(walls, radius,
+                                                                             size, far)
+    quad_start, quad_list = quad_lists(sections, origin_x, origin_y, size, nx, ny)
+    return (True, sections, segments, cell_start, cell_segs, origin_x, origin_y, nx, ny,
+            quad_start, quad_list)
+
+
 if AVAILABLE:
     _grid_lists = _compile(_grid_lists)
     build_grid = _compile(_build_grid)
     quad_lists = _compile(walk.quad_lists)
+    build_road = _compile(_build_road)
 else:
-    build_grid = quad_lists = None
+    build_grid = quad_lists = build_road = None

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from racer.car import fast
 from racer.car.fast import (
     ALL_FIRST,
     CELL_BASE,
@@ -88,6 +89,8 @@ class TrackPack:
         """Slot ``slot`` races this road and these checkpoints from now on."""
         checkpoints = np.ascontiguousarray(checkpoints, dtype=np.float64)
         self._sources[slot] = (road, checkpoints)
+        if _place_slot is not None and self._place(slot):
+            return
         need = _sizes(road, checkpoints)
         if (need > self._capacity[slot]).any():
             # Does not fit: lay every slot out again, each with room for the largest track
@@ -112,7 +115,19 @@ class TrackPack:
         self.quad_start = np.zeros(total[5], dtype=np.int64)
         self.quad_list = np.zeros(total[6], dtype=np.int64)
         for slot in range(self.n_slots):
-            self._write(slot)
+            if _place_slot is None or not self._place(slot):
+                self._write(slot)
+
+    def _place(self, slot: int) -> bool:
+        """_write in one compiled call; False (and nothing written) where the slot's track
+        does not fit its region."""
+        road, checkpoints = self._sources[slot]
+        return _place_slot(slot, self._capacity, self._start, self.meta, self.segments,
+                           self.cell_start, self.cell_segs, self.checkpoints, self.sections,
+                           self.quad_start, self.quad_list, road.segments, road.cell_start,
+                           road.cell_segs, checkpoints, road.sections, road.quad_start,
+                           road.quad_list, road.origin_x, road.origin_y, 1.0 / road.cell,
+                           road.nx, road.ny, road.walkable)
 
     def _write(self, slot: int) -> None:
         road, checkpoints = self._sources[slot]
@@ -134,3 +149,55 @@ class TrackPack:
                WALK: float(road.walkable), SEC_BASE: q0, SEC_COUNT: n_sec, QUAD_BASE: u0,
                SEG_BASE: s0, ALL_FIRST: z0 + z}
         self.meta[slot] = [row[j] for j in range(META_SIZE)]
+
+
+def _place_slot(slot, capacity, start, meta, segments, cell_start, cell_segs, checkpoints,
+                sections, quad_start, quad_list, road_segments, road_cell_start,
+                road_cell_segs, road_checkpoints, road_sections, road_quad_start,
+                road_quad_list, origin_x, origin_y, inv_cell, nx, ny,
+                walkable):  # pragma: no cover - runs compiled
+    """TrackPack._write of one slot's road and checkpoints into the pack's arrays, where
+    they fit the slot's region (capacity[slot]); returns whether they did."""
+    m, c, z = road_segments.shape[0], road_cell_start.shape[0], road_cell_segs.shape[0]
+    k, n_sec = road_checkpoints.shape[0], road_sections.shape[0]
+    u, n_quads = road_quad_start.shape[0], road_quad_list.shape[0]
+    if (m > capacity[slot, 0] or c > capacity[slot, 1] or z + m - 1 > capacity[slot, 2]
+            or k > capacity[slot, 3] or n_sec > capacity[slot, 4] or u > capacity[slot, 5]
+            or n_quads > capacity[slot, 6]):
+        return False
+    s0, c0, z0, p0 = start[slot, 0], start[slot, 1], start[slot, 2], start[slot, 3]
+    q0, u0, l0 = start[slot, 4], start[slot, 5], start[slot, 6]
+    for i in range(m):
+        for j in range(7):
+            segments[s0 + i, j] = road_segments[i, j]
+    for i in range(c):
+        cell_start[c0 + i] = road_cell_start[i] + z0
+    for i in range(z):
+        cell_segs[z0 + i] = road_cell_segs[i] + s0
+    for i in range(m - 1):
+        cell_segs[z0 + z + i] = i + s0
+    for i in range(k):
+        checkpoints[p0 + i, 0], checkpoints[p0 + i, 1] = (road_checkpoints[i, 0],
+                                                          road_checkpoints[i, 1])
+    for i in range(n_sec):
+        for j in range(4):
+            sections[q0 + i, j] = road_sections[i, j]
+    for i in range(u):
+        quad_start[u0 + i] = road_quad_start[i] + l0
+    for i in range(n_quads):
+        quad_list[l0 + i] = road_quad_list[i]
+    meta[slot, ORIGIN_X], meta[slot, ORIGIN_Y], meta[slot, INV_CELL] = origin_x, origin_y, inv_cell
+    meta[slot, NX], meta[slot, NY], meta[slot, CELL_BASE] = nx, ny, c0
+    meta[slot, CP_BASE], meta[slot, CP_COUNT], meta[slot, WALK] = p0, k, 1.0 if walkable else 0.0
+    meta[slot, SEC_BASE], meta[slot, SEC_COUNT], meta[slot, QUAD_BASE] = q0, n_sec, u0
+    meta[slot, SEG_BASE], meta[slot, ALL_FIRST] = s0, z0 + z
+    return True
+
+
+if fast.AVAILABLE:
+    from numba import njit
+
+    # it allocates nothing: no reference counts on the 18 arrays it is passed
+    _place_slot = njit(cache=True, nogil=True, _nrt=False)(_place_slot)
+else:
+    _place_slot = None

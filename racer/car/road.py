@@ -16,12 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from racer.car import fast
-from racer.car import walk as quads
 from racer.car.params import CAR_RADIUS
 from racer.car.wallgrid import FAR, WallGrid
 
 ROAD_CELL = 64.0
 """Cell edge (px) of a walkable road's grid."""
+
+_RADIUS = CAR_RADIUS + ROAD_CELL * math.sqrt(0.5)
+"""Anything within CAR_RADIUS of a point in a cell is within this of the cell's centre."""
 
 
 @dataclass(eq=False)
@@ -52,21 +54,23 @@ class Road:
         for a road that never walks (the numpy path's World)."""
         walls = np.ascontiguousarray(track.walls, dtype=np.float64).reshape(-1, 4)
         left, right = getattr(track, "left", None), getattr(track, "right", None)
-        sections = (np.zeros((0, 4)) if left is None or right is None else
-                    np.ascontiguousarray(np.column_stack([left, right]), dtype=np.float64))
-        walks = walk and fast.AVAILABLE and len(walls) == 2 * len(sections)
-        if not (walks and quads.walkable(sections)):
-            grid = WallGrid.build(walls)
-            road = cls(grid.segments, grid.cell_start, grid.cell_segs, grid.origin_x,
-                       grid.origin_y, grid.cell, grid.nx, grid.ny, np.zeros((0, 4)),
-                       np.zeros(1, np.int64), np.zeros(0, np.int64), False, walls)
-            road.__dict__["wall_grid"] = grid
-            return road
-        radius = CAR_RADIUS + ROAD_CELL * math.sqrt(0.5)
-        segments, start, segs, ox, oy, nx, ny = fast.build_grid(walls, radius, ROAD_CELL, FAR)
-        quad_start, quad_list = fast.quad_lists(sections, ox, oy, ROAD_CELL, nx, ny)
-        return cls(segments, start, segs, ox, oy, ROAD_CELL, nx, ny, sections, quad_start,
-                   quad_list, True, walls)
+        if walk and fast.AVAILABLE and left is not None and right is not None:
+            left = np.ascontiguousarray(left, dtype=np.float64)
+            right = np.ascontiguousarray(right, dtype=np.float64)
+            if (left.ndim == 2 and left.shape[1] == 2 and left.shape == right.shape
+                    and len(walls) == 2 * len(left)):
+                # sections, the walkable test, the grid and the quad lists in one call
+                (walks, sections, segments, start, segs, ox, oy, nx, ny, quad_start,
+                 quad_list) = fast.build_road(walls, left, right, _RADIUS, ROAD_CELL, FAR)
+                if walks:
+                    return cls(segments, start, segs, ox, oy, ROAD_CELL, nx, ny, sections,
+                               quad_start, quad_list, True, walls)
+        grid = WallGrid.build(walls)
+        road = cls(grid.segments, grid.cell_start, grid.cell_segs, grid.origin_x,
+                   grid.origin_y, grid.cell, grid.nx, grid.ny, np.zeros((0, 4)),
+                   np.zeros(1, np.int64), np.zeros(0, np.int64), False, walls)
+        road.__dict__["wall_grid"] = grid
+        return road
 
     @functools.cached_property
     def wall_grid(self) -> WallGrid:
