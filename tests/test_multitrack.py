@@ -132,3 +132,19 @@ def test_track_index_is_checked():
     assert world.checkpoint_count.tolist() == [len(tracks[1].checkpoints),
                                                len(tracks[0].checkpoints),
                                                len(tracks[1].checkpoints)]
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_cars_put_on_the_start_read_what_each_reads_alone():
+    # The cars at one spawn share one reading (sense_cars copies it): each car sensed on
+    # its own, with no car before it, reads the same.
+    on = [0, 0, 0, 1, 1, 2, 2, 2, 2, 0, 1, 2]  # runs of cars on one track, and single ones
+    world = World([generate_track(s) for s in SEEDS], 12, track_index=on)
+    together = world.reset()
+    p = world._pack
+    alone = np.zeros_like(together)
+    for i in range(world.n_cars):
+        fast.sense_cars(np.array([i]), world._state, world.params, world.track_index, p.meta,
+                        p.segments, p.cell_start, p.cell_segs, p.sections, p.quad_start,
+                        p.quad_list, np.full(world.n_cars, -1), alone, world._scratch)
+    assert together.tobytes() == alone.tobytes()

@@ -154,12 +154,22 @@ def _sense(state, params, segments, cell_start, cell_segs, grid, obs):  # pragma
 def _sense_cars(cars, state, params, track_index, tracks, segments, cell_start, cell_segs,
                 sections, quad_start, quad_list, quads, obs, scratch):  # pragma: no cover
     """obs[i] for the cars i in ``cars`` where they stand, each on its own track (a
-    TrackPack's arrays; tracks: its meta; scratch: (3, 5) float64 work space)."""
+    TrackPack's arrays; tracks: its meta; scratch: (3, 5) float64 work space). A car
+    standing where the one sensed before it stands, on its track, facing the same way (all
+    the cars of a track at its spawn) reads what that one read."""
+    last = -1
     for i in cars:
-        rad = state[2, i] * _DEG
-        _read(i, state[0, i], state[1, i], rad, math.cos(rad), math.sin(rad),
-              tracks[track_index[i]], segments, cell_start, cell_segs, sections, quad_start,
-              quad_list, quads, obs, scratch)
+        if (last >= 0 and track_index[i] == track_index[last] and state[0, i] == state[0, last]
+                and state[1, i] == state[1, last] and state[2, i] == state[2, last]):
+            for r in range(_RAYS.shape[0]):
+                obs[i, r] = obs[last, r]
+            quads[i] = quads[last]
+        else:
+            rad = state[2, i] * _DEG
+            _read(i, state[0, i], state[1, i], rad, math.cos(rad), math.sin(rad),
+                  tracks[track_index[i]], segments, cell_start, cell_segs, sections,
+                  quad_start, quad_list, quads, obs, scratch)
+            last = i
         obs[i, 5] = state[3, i] / params[MAX_SPEED, i]
 
 
