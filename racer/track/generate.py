@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from functools import cache
-from itertools import chain
 from typing import NamedTuple
 
 import numpy as np
 
+from racer.car.fast import AVAILABLE, njit
 from racer.track.layouts import COLS, ROWS, Cell, all_loops
 from racer.track.pieces import HALF_WIDTH, TILE, Piece, edge_towards, piece_table
 from racer.track.track import Track
@@ -40,8 +40,9 @@ def generate_track(seed: int) -> Track:
     starts: the middle of a straight piece if it has one, else of an S-bend, else of any
     piece. Then the track :func:`build_track` makes of that loop, starting at the start
     cell, and its ports. Valid by construction, so built without the Track constructor's
-    checks, for speed (under 0.1 ms a track; tests/test_track_speed_identity.py puts
-    generated tracks through those checks and the full validation).
+    checks, for speed (about 50 us a track, its arithmetic compiled by numba;
+    tests/test_track_speed_identity.py puts generated tracks through those checks and the
+    full validation).
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
@@ -100,12 +101,9 @@ class _Tile(NamedTuple):
     kind: str
     most: _Slice
     """All samples but the last (that is the next piece's first)."""
-    second_half: _Slice
-    """From the sample at ``mid`` on, but the last."""
-    first_half: _Slice
-    """Up to the sample at ``mid``, exclusive."""
-    bounds: tuple[float, float, float, float]
-    """The walls' (xmin, ymin, xmax, ymax) px."""
+    strips: tuple[bytes, bytes, bytes]
+    """Those samples (``most``), those from the sample at ``mid`` on and those before it, as
+    the strips _lap_arrays joins: a slice's n as a float64, then its fields' bytes."""
 
 
 @cache
@@ -126,11 +124,13 @@ def _tile(piece: Piece, cell: Cell) -> _Tile:
     d = mid[1:] - mid[:-1]
     fields = (np.hypot(d[:, 0], d[:, 1]), left[:-1], right[:-1], mid[:-1],
               np.stack([left[:-1], left[1:]], axis=1), np.stack([right[:-1], right[1:]], axis=1))
-    lo, hi = np.minimum(left, right).min(axis=0), np.maximum(left, right).max(axis=0)
-    m = piece.mid
+    m, n = piece.mid, len(fields[0])
+
+    def strip(part: slice, count: int) -> bytes:
+        return b"".join([np.float64(count).tobytes(), *(f[part].tobytes() for f in fields)])
+
     return _Tile(piece.kind, tuple(f.tobytes() for f in fields),
-                 tuple(f[m:].tobytes() for f in fields), tuple(f[:m].tobytes() for f in fields),
-                 (*lo.tolist(), *hi.tolist()))
+                 (strip(slice(None), n), strip(slice(m, None), n - m), strip(slice(m), m)))
 
 
 @cache
@@ -162,12 +162,83 @@ def _draw_start(rng: np.random.Generator, kinds: list[str]) -> int:
     return choice[int(rng.integers(len(choice)))] if len(choice) > 1 else choice[0]
 
 
-_ZERO = np.zeros(1).tobytes()
+def _lap_arrays(buf):
+    """The Track arrays of the strips joined in ``buf`` (float64, in driving order, each
+    strip as in _Tile.strips: n, then its n samples' lengths, left, right, centre line,
+    left and right wall segments), in one writable float64 array, flat: left, right,
+    centerline (P, 2), walls (2P, 2, 2), the P lengths, gates (K, 2, 2), checkpoints
+    (K, 2); and P, K, the first two checkpoints' (x0, y0, x1, y1), the walls' (xmin, ymin,
+    xmax, ymax).
+
+    Plain loops over floats, compiled when numba is there, run as they are when not: the
+    same IEEE operations in the same order either way, those numpy did here before (its
+    cumulative sum adds left to right; searchsorted(side="right"); g = a + frac * (b - a);
+    no fastmath), so the same tracks bit for bit.
+    """
+    # The arc length at the last point, added up left to right as numpy's cumsum does.
+    p = 0
+    lap = 0.0
+    e = 0
+    while e < len(buf):
+        n = int(buf[e])
+        for j in range(e + 1, e + 1 + n):
+            lap += buf[j]
+        p += n
+        e += 1 + 15 * n
+    q = lap / CHECKPOINT_SPACING  # round(q): half to even
+    r = math.floor(q)
+    if q - r > 0.5 or (q - r == 0.5 and r % 2 == 1):
+        r += 1
+    k = min(max(int(r), MIN_CHECKPOINTS), MAX_CHECKPOINTS)
+    # Where each array begins in out: left (2P floats), right, centre line, the left then
+    # the right wall segments (8P), the lengths (P), gates (4K), checkpoints (2K).
+    w = 2 * p
+    seg, gates = 7 * w, 15 * p
+    cps = gates + 4 * k
+    out = np.empty(cps + 2 * k)
+    s = 0  # samples so far
+    e = 0
+    while e < len(buf):
+        n = int(buf[e])
+        o = e + 1
+        out[seg + s : seg + s + n] = buf[o : o + n]
+        o += n
+        for field in (0, w, 2 * w):  # left, right, centre line
+            out[field + 2 * s : field + 2 * (s + n)] = buf[o : o + 2 * n]
+            o += 2 * n
+        for field in (3 * w, 5 * w):  # left, right wall segments
+            out[field + 4 * s : field + 4 * (s + n)] = buf[o : o + 4 * n]
+            o += 4 * n
+        s += n
+        e = o
+    # K targets evenly spaced, ascending, each on the segment from the last point at or
+    # before it (point 0, at 0, is): cum and length, the arc length at point i and to i + 1.
+    i = 0
+    cum = 0.0
+    length = out[seg]
+    for j in range(k):
+        target = lap * j / k
+        while i + 1 < p and cum + length <= target:
+            cum += length
+            i += 1
+            length = out[seg + i]
+        frac = (target - cum) / length
+        a, b = 2 * i, 2 * ((i + 1) % p)  # left[i], left[i + 1 wrapped], right's w on
+        for c in range(2):
+            gl = out[a + c] + frac * (out[b + c] - out[a + c])
+            gr = out[w + a + c] + frac * (out[w + b + c] - out[w + a + c])
+            out[gates + 4 * j + c] = gl
+            out[gates + 4 * j + 2 + c] = gr
+            out[cps + 2 * j + c] = (gl + gr) / 2.0
+    # The walls' box over all their points, as the Track constructor has it.
+    box = (float(out[0 : 2 * w : 2].min()), float(out[1 : 2 * w : 2].min()),
+           float(out[0 : 2 * w : 2].max()), float(out[1 : 2 * w : 2].max()))
+    first = (float(out[cps]), float(out[cps + 1]), float(out[cps + 2]), float(out[cps + 3]))
+    return out, p, k, first, box
 
 
-@cache
-def _steps(k: int) -> np.ndarray:
-    return np.arange(k, dtype=np.float64)
+if AVAILABLE:
+    _lap_arrays = njit(cache=True, nogil=True)(_lap_arrays)
 
 
 def _geometry(tiles: Sequence[_Tile]) -> tuple:
@@ -179,36 +250,18 @@ def _geometry(tiles: Sequence[_Tile]) -> tuple:
     spaced by arc length along the centre line from its first point; gates are the
     cross-sections there, interpolated between the walls' samples.
     """
-    slices = [tile.most for tile in tiles]
-    slices[0] = tiles[0].second_half
-    slices.append(tiles[0].first_half)
-    # All the arrays in one buffer, field after field (each tile's part of it in turn):
-    # 0, the P lengths (so that their cumulative sum is the arc length at each point), the
-    # left wall, right wall and centre line (P, 2), the wall segments (2P, 2, 2). Joining
-    # bytes costs a fraction of concatenating as many small arrays; the buffer is immutable.
-    buf = np.frombuffer(b"".join([_ZERO, *chain.from_iterable(zip(*slices, strict=True))]))
-    p = (len(buf) - 1) // 15  # 1 + 2 + 2 + 2 + 4 + 4 floats a sample
-    seg = buf[1 : p + 1]
-    walls_lr = buf[p + 1 : 5 * p + 1].reshape(2, p, 2)
-    left, right = walls_lr
-    centerline = buf[5 * p + 1 : 7 * p + 1].reshape(p, 2)
-    segments = buf[7 * p + 1 :].reshape(2 * p, 2, 2)
-    cum = buf[: p + 1].cumsum()
-    lap = float(cum[-1])
-    k = min(max(round(lap / CHECKPOINT_SPACING), MIN_CHECKPOINTS), MAX_CHECKPOINTS)
-    target = lap * _steps(k) / k
-    # The segment each target lies on: the last point at or before it (cum[0] = 0 is).
-    i = cum[1:].searchsorted(target, side="right")
-    frac = ((target - cum[i]) / seg[i])[:, None]
-    a = walls_lr.take(i, axis=1)
-    g = a + frac * (walls_lr.take(i + 1, axis=1, mode="wrap") - a)
-    gates = g.transpose(1, 0, 2).copy()
-    checkpoints = (g[0] + g[1]) / 2.0
-    gates.setflags(write=False)
-    checkpoints.setflags(write=False)
-    x0, y0, x1, y1 = checkpoints[:2].ravel().tolist()
-    spawn = (x0, y0, math.degrees(math.atan2(y1 - y0, x1 - x0)))
-    xmin, ymin, xmax, ymax = zip(*[tile.bounds for tile in tiles], strict=True)
-    bounds = (min(xmin), min(ymin), max(xmax), max(ymax))
-    return (left, right, centerline, gates, checkpoints, segments, float(seg.sum()), spawn,
-            bounds)
+    # The strips in one buffer (joining bytes costs a fraction of concatenating arrays),
+    # _lap_arrays' arrays in another, read-only, that the Track's are views of.
+    strips = [tile.strips[0] for tile in tiles]
+    strips[0] = tiles[0].strips[1]
+    strips.append(tiles[0].strips[2])
+    out, p, k, (x0, y0, x1, y1), bounds = _lap_arrays(np.frombuffer(b"".join(strips)))
+    out.setflags(write=False)
+    w = 2 * p
+    gates = 15 * p
+    return (out[:w].reshape(p, 2), out[w : 2 * w].reshape(p, 2),
+            out[2 * w : 3 * w].reshape(p, 2), out[gates : gates + 4 * k].reshape(k, 2, 2),
+            out[gates + 4 * k :].reshape(k, 2), out[3 * w : 7 * w].reshape(2 * p, 2, 2),
+            # lap_length: numpy's (pairwise) sum of the lengths, not the last cum's
+            float(np.add.reduce(out[7 * w : gates])),
+            (x0, y0, math.degrees(math.atan2(y1 - y0, x1 - x0))), bounds)
