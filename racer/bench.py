@@ -11,6 +11,7 @@ import numpy as np
 from racer.agents.mlp import MLPPopulation
 from racer.agents.replay import PrioritizedReplayBuffer
 from racer.track import generate_track
+from racer.track.generate import place_every_tile
 from racer.world import EPISODE_TICKS, World
 
 
@@ -25,8 +26,9 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
     """Drive `cars` random 6-4-4-2 networks (weights uniform in [-0.5, 0.5], linear hidden
     layers, sigmoid outputs) on each of `tracks` tracks, all in one World, for `seconds` of
     wall time; a track's cars start again, on a fresh seeded track with fresh networks,
-    whenever all of them have crashed or 1200 ticks have passed (the tracks are made inside
-    the timing, as training makes them). Counts the steps of live cars.
+    whenever all of them have crashed or 1200 ticks have passed. The tracks are made inside
+    the timing, `tracks` at a time as training makes a generation's (the pieces placed on
+    their cells beforehand, once a process). Counts the steps of live cars.
     """
     pin_to_one_core()
     rng = np.random.default_rng(seed)
@@ -36,8 +38,10 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
     shape = (cars, brains.genomes.shape[1])
     for _ in range(20):  # compile and warm the caches outside the timing
         world.step(brains.act(world.observe()))
+    place_every_tile()
 
-    track_seed = seed + tracks - 1
+    upcoming = iter(())  # fresh tracks, seeds seed + tracks on, made `tracks` at a time
+    track_seed = seed + tracks
     car_steps = ticks = episodes = 0
     new_tracks_s = 0.0  # of the wall time, making fresh tracks and putting cars on them
     obs = world.reset()
@@ -61,8 +65,14 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
             if time.perf_counter() >= deadline:
                 break
             began = time.perf_counter()
-            fresh = [generate_track(track_seed + 1 + j) for j in range(len(ended))]
-            track_seed += len(ended)
+            fresh = []
+            for _ in ended:
+                track = next(upcoming, None)
+                if track is None:  # made in a batch, as a generation's tracks are
+                    upcoming = iter([generate_track(track_seed + j) for j in range(tracks)])
+                    track_seed += tracks
+                    track = next(upcoming)
+                fresh.append(track)
             obs = world.reset_tracks(ended, fresh)
             new_tracks_s += time.perf_counter() - began
             for t in ended:  # as MLPPopulation.random draws them

@@ -57,6 +57,15 @@ def generate_track(seed: int) -> Track:
     return Track._generated(*geometry, name=f"seed-{seed}", seed=int(seed), cells=cells)
 
 
+def place_every_tile() -> None:
+    """Place every piece a loop can hold on its cells now (about 80 ms, once a process),
+    which generate_track otherwise does on the first track of each loop: benchmarks call
+    this before they start timing."""
+    for index in range(len(all_loops(MIN_LOOP_CELLS))):
+        for reverse in (False, True):
+            _loop_tiles(index, reverse)
+
+
 def build_track(cells: Sequence[Cell], ports: Sequence[int] | Mapping[int, int], *,
                 name: str = "track", seed: int | None = None) -> Track:
     """The tile track along the loop ``cells`` (``(col, row)`` in driving order, each a grid
