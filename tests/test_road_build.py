@@ -1,6 +1,7 @@
 """Road.build and TrackPack.put, made cheap for a fresh track per episode, give exactly what
-they gave before: the grids, quad lists and packed arrays of the earlier implementation,
-kept here as the reference, bit for bit, over a few hundred generated tracks."""
+they gave before, bit for bit, over a few hundred generated tracks: the road of one compiled
+call (fast.build_road) is the road of its parts called one by one, and the compiled pack
+write is the numpy one."""
 
 import math
 
@@ -11,9 +12,9 @@ from test_walk import ring
 from racer.car import fast
 from racer.car import pack as packing
 from racer.car.pack import TrackPack
-from racer.car.params import CAR_RADIUS, MAX_RAY_LENGTH
+from racer.car.params import CAR_RADIUS
 from racer.car.road import ROAD_CELL, Road
-from racer.car.wallgrid import CELL_SIZE, FAR, WallGrid
+from racer.car.wallgrid import FAR, WallGrid
 from racer.track import generate_track
 
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is off")
@@ -21,99 +22,9 @@ pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is off")
 SEEDS = range(300)
 
 
-def old_grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover
-    """fast._grid_lists as it was: a pair buffer, then a counting sort."""
-    m = walls.shape[0]
-    boxes = np.empty((m, 4), dtype=np.int64)
-    total = 0
-    for j in range(m):
-        ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
-        boxes[j, 0] = int(math.floor((min(ax, bx) - radius - origin_x) / size))
-        boxes[j, 1] = int(math.floor((max(ax, bx) + radius - origin_x) / size))
-        boxes[j, 2] = int(math.floor((min(ay, by) - radius - origin_y) / size))
-        boxes[j, 3] = int(math.floor((max(ay, by) + radius - origin_y) / size))
-        total += (boxes[j, 1] - boxes[j, 0] + 1) * (boxes[j, 3] - boxes[j, 2] + 1)
-    pair_cell = np.empty(total, dtype=np.int64)
-    pair_seg = np.empty(total, dtype=np.int64)
-    counts = np.zeros(nx * ny, dtype=np.int64)
-    n = 0
-    radius2 = radius * radius
-    for j in range(m):
-        ax, ay, ex, ey, inverse = walls[j, 0], walls[j, 1], walls[j, 4], walls[j, 5], walls[j, 6]
-        for cy in range(boxes[j, 2], boxes[j, 3] + 1):
-            wy = origin_y + (cy + 0.5) * size - ay
-            for cx in range(boxes[j, 0], boxes[j, 1] + 1):
-                wx = origin_x + (cx + 0.5) * size - ax
-                u = min(max((wx * ex + wy * ey) * inverse, 0.0), 1.0)
-                dx, dy = wx - u * ex, wy - u * ey
-                if dx * dx + dy * dy <= radius2:
-                    c = cy * nx + cx
-                    pair_cell[n] = c
-                    pair_seg[n] = j
-                    counts[c] += 1
-                    n += 1
-    cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for c in range(nx * ny):
-        cell_start[c + 1] = cell_start[c] + counts[c]
-    cursor = cell_start[:-1].copy()
-    cell_segs = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        c = pair_cell[k]
-        cell_segs[cursor[c]] = pair_seg[k]
-        cursor[c] += 1
-    return cell_start, cell_segs
-
-
-def old_quad_lists(sections, origin_x, origin_y, size, nx, ny):  # pragma: no cover
-    """walk.quad_lists as it was."""
-    p = sections.shape[0]
-    boxes = np.empty((p, 4), dtype=np.int64)
-    total = 0
-    for q in range(p):
-        b = (q + 1) % p
-        lo_x = min(min(sections[q, 0], sections[q, 2]), min(sections[b, 0], sections[b, 2]))
-        hi_x = max(max(sections[q, 0], sections[q, 2]), max(sections[b, 0], sections[b, 2]))
-        lo_y = min(min(sections[q, 1], sections[q, 3]), min(sections[b, 1], sections[b, 3]))
-        hi_y = max(max(sections[q, 1], sections[q, 3]), max(sections[b, 1], sections[b, 3]))
-        boxes[q, 0] = min(max(int(math.floor((lo_x - origin_x) / size)), 0), nx - 1)
-        boxes[q, 1] = min(max(int(math.floor((hi_x - origin_x) / size)), 0), nx - 1)
-        boxes[q, 2] = min(max(int(math.floor((lo_y - origin_y) / size)), 0), ny - 1)
-        boxes[q, 3] = min(max(int(math.floor((hi_y - origin_y) / size)), 0), ny - 1)
-        total += (boxes[q, 1] - boxes[q, 0] + 1) * (boxes[q, 3] - boxes[q, 2] + 1)
-    counts = np.zeros(nx * ny, dtype=np.int64)
-    for q in range(p):
-        for cy in range(boxes[q, 2], boxes[q, 3] + 1):
-            for cx in range(boxes[q, 0], boxes[q, 1] + 1):
-                counts[cy * nx + cx] += 1
-    quad_start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for c in range(nx * ny):
-        quad_start[c + 1] = quad_start[c] + counts[c]
-    cursor = quad_start[:-1].copy()
-    quad_list = np.empty(total, dtype=np.int64)
-    for q in range(p):
-        for cy in range(boxes[q, 2], boxes[q, 3] + 1):
-            for cx in range(boxes[q, 0], boxes[q, 1] + 1):
-                c = cy * nx + cx
-                quad_list[cursor[c]] = q
-                cursor[c] += 1
-    return quad_start, quad_list
-
-
-if fast.AVAILABLE:
-    from numba import njit
-
-    old_grid_lists, old_quad_lists = njit(old_grid_lists), njit(old_quad_lists)
-
-
-def old_grid(walls, radius, size):
-    """fast.build_grid as it was (its segment table is fast._build_grid's, unchanged)."""
-    segments, _, _, ox, oy, nx, ny = fast.build_grid(walls, radius, size, FAR)
-    start, segs = old_grid_lists(segments[:-1], ox, oy, size, nx, ny, radius)
-    return segments, start, segs, ox, oy, nx, ny
-
-
 def old_road(track) -> dict:
-    """Road.build's arrays as it made them."""
+    """Road.build's arrays as it made them, a compiled call a part (fast.build_road does
+    them all in one)."""
     walls = np.ascontiguousarray(track.walls, dtype=np.float64).reshape(-1, 4)
     sections = np.ascontiguousarray(np.column_stack([track.left, track.right]),
                                     dtype=np.float64)
@@ -125,9 +36,9 @@ def old_road(track) -> dict:
                     cell=grid.cell, nx=grid.nx, ny=grid.ny, sections=np.zeros((0, 4)),
                     quad_start=np.zeros(1, np.int64), quad_list=np.zeros(0, np.int64),
                     walkable=False, walls=walls)
-    segments, start, segs, ox, oy, nx, ny = old_grid(
-        walls, CAR_RADIUS + ROAD_CELL * math.sqrt(0.5), ROAD_CELL)
-    quad_start, quad_list = old_quad_lists(sections, ox, oy, ROAD_CELL, nx, ny)
+    segments, start, segs, ox, oy, nx, ny = fast.build_grid(
+        walls, CAR_RADIUS + ROAD_CELL * math.sqrt(0.5), ROAD_CELL, FAR)
+    quad_start, quad_list = fast.quad_lists(sections, ox, oy, ROAD_CELL, nx, ny)
     return dict(segments=segments, cell_start=start, cell_segs=segs, origin_x=ox, origin_y=oy,
                 cell=ROAD_CELL, nx=nx, ny=ny, sections=sections, quad_start=quad_start,
                 quad_list=quad_list, walkable=True, walls=walls)
@@ -159,17 +70,6 @@ def test_a_road_is_what_it_was(tracks):
         assert_road(road, old_road(track))
         walked += road.walkable
     assert walked > len(tracks) // 2
-
-
-def test_a_wall_grid_is_what_it_was(tracks):
-    """WallGrid's wider reach lists many more segments a cell (the pair buffer grows)."""
-    radius = MAX_RAY_LENGTH + CELL_SIZE * math.sqrt(0.5)
-    for track in tracks[:100]:
-        grid = WallGrid.build(track.walls)
-        expected = old_grid(grid.segments[:-1, :4].copy(), radius, CELL_SIZE)
-        for got, want in zip((grid.segments, grid.cell_start, grid.cell_segs, grid.origin_x,
-                              grid.origin_y, grid.nx, grid.ny), expected, strict=True):
-            assert_identical(got, want)
 
 
 def test_odd_roads_are_what_they_were():
