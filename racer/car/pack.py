@@ -167,25 +167,15 @@ def _place_slot(slot, capacity, start, meta, segments, cell_start, cell_segs, ch
         return False
     s0, c0, z0, p0 = start[slot, 0], start[slot, 1], start[slot, 2], start[slot, 3]
     q0, u0, l0 = start[slot, 4], start[slot, 5], start[slot, 6]
-    for i in range(m):
-        for j in range(7):
-            segments[s0 + i, j] = road_segments[i, j]
-    for i in range(c):
-        cell_start[c0 + i] = road_cell_start[i] + z0
-    for i in range(z):
-        cell_segs[z0 + i] = road_cell_segs[i] + s0
-    for i in range(m - 1):
+    _rows(segments, s0, road_segments)
+    _shifted(cell_start, c0, road_cell_start, z0)
+    _shifted(cell_segs, z0, road_cell_segs, s0)
+    for i in range(m - 1):  # the all-segments tail: every wall row of the slot
         cell_segs[z0 + z + i] = i + s0
-    for i in range(k):
-        checkpoints[p0 + i, 0], checkpoints[p0 + i, 1] = (road_checkpoints[i, 0],
-                                                          road_checkpoints[i, 1])
-    for i in range(n_sec):
-        for j in range(4):
-            sections[q0 + i, j] = road_sections[i, j]
-    for i in range(u):
-        quad_start[u0 + i] = road_quad_start[i] + l0
-    for i in range(n_quads):
-        quad_list[l0 + i] = road_quad_list[i]
+    _rows(checkpoints, p0, road_checkpoints)
+    _rows(sections, q0, road_sections)
+    _shifted(quad_start, u0, road_quad_start, l0)
+    _shifted(quad_list, l0, road_quad_list, 0)
     meta[slot, ORIGIN_X], meta[slot, ORIGIN_Y], meta[slot, INV_CELL] = origin_x, origin_y, inv_cell
     meta[slot, NX], meta[slot, NY], meta[slot, CELL_BASE] = nx, ny, c0
     meta[slot, CP_BASE], meta[slot, CP_COUNT], meta[slot, WALK] = p0, k, 1.0 if walkable else 0.0
@@ -194,9 +184,24 @@ def _place_slot(slot, capacity, start, meta, segments, cell_start, cell_segs, ch
     return True
 
 
+def _rows(dst, at, src):  # pragma: no cover - runs compiled
+    """dst[at:at + len(src)] = src, row by row (src (n, w))."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[at + i, j] = src[i, j]
+
+
+def _shifted(dst, at, src, shift):  # pragma: no cover - runs compiled
+    """dst[at:at + len(src)] = src + shift (indices into a packed array)."""
+    for i in range(src.shape[0]):
+        dst[at + i] = src[i] + shift
+
+
 if fast.AVAILABLE:
     from numba import njit
 
+    _rows = njit(inline="always")(_rows)  # copied into _place_slot's own code
+    _shifted = njit(inline="always")(_shifted)
     # it allocates nothing: no reference counts on the 18 arrays it is passed
     _place_slot = njit(cache=True, nogil=True, _nrt=False)(_place_slot)
 else:
