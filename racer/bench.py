@@ -22,13 +22,16 @@ def pin_to_one_core() -> None:
 
 
 def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
-              backend: str = "auto", tracks: int = 1) -> dict:
+              backend: str = "auto", tracks: int = 1, breakdown: bool = False) -> dict:
     """Drive `cars` random 6-4-4-2 networks (weights uniform in [-0.5, 0.5], linear hidden
     layers, sigmoid outputs) on each of `tracks` tracks, all in one World, for `seconds` of
     wall time; a track's cars start again, on a fresh seeded track with fresh networks,
     whenever all of them have crashed or 1200 ticks have passed. The tracks are made inside
     the timing, `tracks` at a time as training makes a generation's (the pieces placed on
     their cells beforehand, once a process). Counts the steps of live cars.
+
+    breakdown: also time every World.step and network call and split each into a cost a
+    tick and a cost a live car (see _breakdown); the timers slow the run a little.
     """
     pin_to_one_core()
     rng = np.random.default_rng(seed)
@@ -44,13 +47,21 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
     track_seed = seed + tracks
     car_steps = ticks = episodes = 0
     new_tracks_s = 0.0  # of the wall time, making fresh tracks and putting cars on them
+    timings = [] if breakdown else None  # (live cars, network s, World.step s) a tick
     obs = world.reset()
     timeout = EPISODE_TICKS  # the tick at which the longest-racing track runs out of time
     start = time.perf_counter()
     deadline = start + seconds
     while True:
         live = world.n_alive
-        result = world.step(brains.act(obs, world.alive))
+        if timings is None:
+            result = world.step(brains.act(obs, world.alive))
+        else:
+            began = time.perf_counter()
+            actions = brains.act(obs, world.alive)
+            acted = time.perf_counter()
+            result = world.step(actions)
+            timings.append((live, acted - began, time.perf_counter() - acted))
         car_steps += live
         ticks += 1
         obs = result.obs
@@ -81,7 +92,7 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         elif ticks % 256 == 0 and time.perf_counter() >= deadline:
             break
     wall = time.perf_counter() - start
-    return {
+    figures = {
         "car_steps_per_s": round(car_steps / wall),
         "ticks_per_s": round(ticks / wall),
         "cars": n,
@@ -91,6 +102,29 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         "mean_alive": round(car_steps / max(ticks, 1), 2),
         "new_tracks_s": round(new_tracks_s, 3),
         "backend": world.backend,
+    }
+    if timings is not None:
+        figures.update(_breakdown(np.array(timings), new_tracks_s, episodes, car_steps))
+    return figures
+
+
+def _breakdown(timings: np.ndarray, new_tracks_s: float, episodes: int,
+               car_steps: int) -> dict:
+    """Where bench sim's time goes, from (live cars, network s, World.step s) a tick: each
+    call's time fitted (least squares) as a cost a tick, whatever its live cars (the call,
+    its checks, the crashed cars' rows), plus a cost a live car; and a fresh track's cost,
+    also as its share of a car-step. A live car-step costs step_ns + network_ns + fresh_ns
+    all told; a tick adds step_us + network_us, spread over its live cars."""
+    live = timings[:, 0]
+    fit = np.linalg.lstsq(np.stack([np.ones_like(live), live], axis=1), timings[:, 1:],
+                          rcond=None)[0]
+    return {
+        "network_us_a_tick": round(float(fit[0, 0]) * 1e6, 2),
+        "network_ns_a_live_car": round(float(fit[1, 0]) * 1e9, 1),
+        "step_us_a_tick": round(float(fit[0, 1]) * 1e6, 2),
+        "step_ns_a_live_car": round(float(fit[1, 1]) * 1e9, 1),
+        "fresh_track_us": round(new_tracks_s / max(episodes, 1) * 1e6, 1),
+        "fresh_ns_a_car_step": round(new_tracks_s / max(car_steps, 1) * 1e9, 1),
     }
 
 
@@ -124,13 +158,14 @@ def checked(*, cars: int, seconds: float, seed: int, tracks: int, envs: int) -> 
 
 
 def run(what: str, *, cars: int, seconds: float, seed: int, backend: str,
-        tracks: int) -> dict:
+        tracks: int, breakdown: bool = False) -> dict:
     """`racer bench sim|per|td3`: the figures of one benchmark (`env`, which times racer.env,
     a layer above this one, is racer.env.bench)."""
     if what == "per":
         return bench_per(seed=seed)
     if what == "sim":
-        return bench_sim(cars=cars, seconds=seconds, seed=seed, backend=backend, tracks=tracks)
+        return bench_sim(cars=cars, seconds=seconds, seed=seed, backend=backend, tracks=tracks,
+                         breakdown=breakdown)
     return bench_td3(seconds=seconds, seed=seed)
 
 

@@ -157,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seed", type=int, default=0, help="first track and network seed")
     bench.add_argument("--backend", choices=["auto", "numba", "numpy"], default="auto",
                        help="the compiled tick (numba) or the numpy reference (default auto)")
+    bench.add_argument("--breakdown", action="store_true",
+                       help="sim: also split the time into a cost a tick and a cost a live "
+                       "car, for World.step and the networks, and a fresh track's cost")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(run=_bench)
     return parser
@@ -353,7 +356,7 @@ def _bench(args: argparse.Namespace) -> int:
                            policy=args.policy)
     else:
         result = bench.run(args.what, cars=args.cars, seconds=args.seconds, seed=args.seed,
-                           backend=args.backend, tracks=args.tracks)
+                           backend=args.backend, tracks=args.tracks, breakdown=args.breakdown)
     _report(result, args.json)
     return 0
 
