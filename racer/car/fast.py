@@ -224,14 +224,17 @@ if AVAILABLE:
     # What allocates nothing runs without the reference counts numba would keep on the
     # arrays it is passed (two atomic operations an array a call, more than a walk costs).
     _borrow = njit(cache=True, nogil=True, _nrt=False)
-    _cell_range = _borrow(_cell_range)
+    _inline = njit(cache=True, nogil=True, _nrt=False, inline="always")
+    _cell_range = _inline(_cell_range)
     wrap = _wrap = _borrow(_wrap)
     _scan = _borrow(_scan)
     # walk.py's functions, compiled where they are (they call each other by name there)
-    for _name in ("_after", "_before", "_inside", "_holds", "_hit", "_side", "locate",
-                  "rays", "clearance", "walkable", "distance2"):
+    for _name in ("_after", "_before", "_inside", "_hit", "_side", "locate",
+                  "walkable", "distance2"):
         setattr(walk, _name, _borrow(getattr(walk, _name)))
-    _read = _borrow(_read)
+    for _name in ("rays", "clearance", "_holds"):
+        setattr(walk, _name, _inline(getattr(walk, _name)))
+    _read = _inline(_read)
     sense = _compile(_sense)
     sense_cars = _borrow(_sense_cars)
     tick = _borrow(_tick)
