@@ -224,6 +224,9 @@ if AVAILABLE:
     # What allocates nothing runs without the reference counts numba would keep on the
     # arrays it is passed (two atomic operations an array a call, more than a walk costs).
     _borrow = njit(cache=True, nogil=True, _nrt=False)
+    # A car's reading, its rays and its crash test are inlined into the tick: as calls
+    # they spilled every float the caller held in registers (all are caller-saved) and
+    # reloaded the arrays' fields, a seventh of the tick.
     _inline = njit(cache=True, nogil=True, _nrt=False, inline="always")
     _cell_range = _inline(_cell_range)
     wrap = _wrap = _borrow(_wrap)
