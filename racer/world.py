@@ -171,7 +171,8 @@ class World:
                 raise ValueError(f"{len(new)} new tracks for {len(tracks)} track indices")
             self._set_tracks(tracks, new)
         self._started[tracks] = self.tick
-        cars = np.concatenate([self._all[self._cars[t]] for t in tracks] or [self._all[:0]])
+        cars = (self._all[self._cars[tracks[0]]] if len(tracks) == 1 else
+                np.concatenate([self._all[self._cars[t]] for t in tracks] or [self._all[:0]]))
         self._put_on_start(tracks, cars)
         return self._obs.copy()
 
@@ -188,6 +189,7 @@ class World:
 
     def _set_tracks(self, indices, tracks) -> None:
         """Track index indices[j] races tracks[j] from now on (its cars keep their state)."""
+        laid_out = self._pack is None
         for t, track in zip(indices, tracks, strict=True):
             road = self._road_of(track)
             checkpoints = np.ascontiguousarray(track.checkpoints, dtype=np.float64)
@@ -200,11 +202,12 @@ class World:
                     continue
                 self.tracks[t], self.roads[t], self._checkpoints[t] = track, road, checkpoints
                 if self._pack is not None:
-                    self._pack.put(t, road, checkpoints)
+                    laid_out |= self._pack.put(t, road, checkpoints)
             self._k[self._cars[t]] = len(checkpoints)
         if self._pack is None:
             self._pack = TrackPack(list(zip(self.roads, self._checkpoints, strict=True)))
-        self._cp_base[:] = self._pack.meta[self.track_index, fast.CP_BASE].astype(np.int64)
+        if laid_out:  # a slot's checkpoints move only when the pack is laid out again
+            self._cp_base[:] = self._pack.meta[self.track_index, fast.CP_BASE].astype(np.int64)
 
     def _road_of(self, track) -> Road:
         """The road of a track, built once per track object (kept for the last few)."""
@@ -219,13 +222,15 @@ class World:
         return road
 
     def _put_on_start(self, tracks: Sequence[int], cars: np.ndarray) -> None:
+        """The cars of ``tracks`` (``cars``: all of them, in order) on their spawn."""
         for t in tracks:
             sx, sy, sa = self.tracks[t].spawn
-            self._state[:, self._cars[t]] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
-        self.alive[cars] = True
-        self.score[cars] = 0
-        self.n_alive = int(self.alive.sum())
-        self._obs[cars] = 0.0
+            own = self._cars[t]  # most often a slice: cheaper to write than an index array
+            self._state[:, own] = np.array([sx, sy, sa % 360.0, 0.0])[:, None]
+            self.alive[own] = True
+            self.score[own] = 0
+            self._obs[own] = 0.0
+        self.n_alive = int(np.count_nonzero(self.alive))
         if self.backend == "numba":
             p = self._pack
             fast.sense_cars(cars, self._state, self.params, self.track_index, p.meta,

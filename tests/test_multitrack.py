@@ -118,8 +118,14 @@ def test_a_track_larger_than_its_slot_is_packed_again():
     small, big = corridor(), generate_track(4)
     world = World([small, small], 2)
     world.reset_tracks([1], [big])  # the corridor's region cannot hold a generated track
-    assert np.array_equal(world.observe()[1], World(big, 1).observe()[0])
-    assert np.array_equal(world.observe()[0], World(small, 1).observe()[0])
+    alone = [World(small, 1), World(big, 1)]
+    for _ in range(30):  # both slots moved in the arrays: the cars read their own tracks
+        for car, own in enumerate(alone):
+            assert np.array_equal(world.observe()[car], own.observe()[0])
+            assert_same(trace(world, slice(car, car + 1)), trace(own))
+        world.step(np.tile([0.1, 1.0], (2, 1)))
+        for own in alone:
+            own.step([[0.1, 1.0]])
 
 
 def test_track_index_is_checked():

@@ -85,20 +85,23 @@ class TrackPack:
     def n_slots(self) -> int:
         return len(self._sources)
 
-    def put(self, slot: int, road: Road, checkpoints: np.ndarray) -> None:
-        """Slot ``slot`` races this road and these checkpoints from now on."""
+    def put(self, slot: int, road: Road, checkpoints: np.ndarray) -> bool:
+        """Slot ``slot`` races this road and these checkpoints from now on. Returns whether
+        every slot was laid out again (then every slot's offsets in meta changed; else only
+        this slot's row, and its region's starts stay)."""
         checkpoints = np.ascontiguousarray(checkpoints, dtype=np.float64)
         self._sources[slot] = (road, checkpoints)
         if _place_slot is not None and self._place(slot):
-            return
+            return False
         need = _sizes(road, checkpoints)
         if (need > self._capacity[slot]).any():
             # Does not fit: lay every slot out again, each with room for the largest track
             # seen yet and some, so that the next tracks fit and this stays rare.
             largest = np.maximum(self._capacity.max(axis=0), need + need // SLACK)
             self._layout(np.maximum(self._capacity, largest))
-        else:
-            self._write(slot)
+            return True
+        self._write(slot)
+        return False
 
     def _layout(self, capacity: np.ndarray) -> None:
         """Allocate the arrays for slots of these capacities (T, ARRAYS) and write every slot."""
