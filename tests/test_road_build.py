@@ -72,6 +72,33 @@ def test_a_road_is_what_it_was(tracks):
     assert walked > len(tracks) // 2
 
 
+def every_wall_near_each_centre(walls, radius, size) -> tuple[np.ndarray, np.ndarray]:
+    """The grid lists by brute force, every wall against every cell's centre with the
+    compiled test's arithmetic: (cell_start, cell_segs)."""
+    segments, _, _, ox, oy, nx, ny = fast.build_grid(walls, radius, size, FAR)
+    ax, ay, ex, ey, inverse = (segments[:-1, k][None, :] for k in (0, 1, 4, 5, 6))
+    cy, cx = (index.reshape(-1, 1) for index in np.divmod(np.arange(nx * ny), nx))
+    wx = ox + (cx + 0.5) * size - ax
+    wy = oy + (cy + 0.5) * size - ay
+    u = np.minimum(np.maximum((wx * ex + wy * ey) * inverse, 0.0), 1.0)
+    dx, dy = wx - u * ex, wy - u * ey
+    near = dx * dx + dy * dy <= radius * radius  # (cells, walls)
+    return (np.concatenate([[0], np.cumsum(near.sum(axis=1))]).astype(np.int64),
+            np.nonzero(near)[1].astype(np.int64))
+
+
+@pytest.mark.parametrize("radius", [CAR_RADIUS + ROAD_CELL * math.sqrt(0.5), 345.0])
+def test_a_cell_lists_exactly_the_walls_near_its_centre(tracks, radius):
+    """The grid tests only the cells whose centre lies near a wall's box: it lists what
+    testing every cell lists (the road's radius, and about a WallGrid's)."""
+    for track in [*tracks[:60], ring(), ring(fold=True)]:
+        walls = np.ascontiguousarray(track.walls, dtype=np.float64).reshape(-1, 4)
+        _, start, segs, *_ = fast.build_grid(walls, radius, ROAD_CELL, FAR)
+        expected_start, expected_segs = every_wall_near_each_centre(walls, radius, ROAD_CELL)
+        assert_identical(start, expected_start)
+        assert_identical(segs, expected_segs)
+
+
 def test_odd_roads_are_what_they_were():
     """A duck-typed ring, one with a folded quad (it scans), one without left and right,
     and a road built not to walk."""

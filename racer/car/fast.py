@@ -245,19 +245,29 @@ else:
     sense = sense_cars = tick = wrap = None
 
 
+_SURE = 1e-6
+"""px: far beyond the rounding of a squared distance of a few thousand px (about 1e-12 px),
+and far below anything a cell list is for."""
+
+
 def _grid_lists(walls, origin_x, origin_y, size, nx, ny, radius):  # pragma: no cover
     """The compiled WallGrid.build: (cell_start (C+1,), cell_segs) for walls (M, 7) as
     WallGrid.segments, the segments within radius of each cell's centre, ascending."""
     m = walls.shape[0]
     boxes = np.empty((m, 4), dtype=np.int64)
     total = 0
+    # Only the cells whose centre lies within radius + _SURE of the segment's box are
+    # tested: a centre farther off along x or y is farther than that from the segment, and
+    # its distance, computed, is well above radius (the test below would drop it).
+    reach = radius + _SURE
     for j in range(m):
         ax, ay, bx, by = walls[j, 0], walls[j, 1], walls[j, 2], walls[j, 3]
-        boxes[j, 0] = int(math.floor((min(ax, bx) - radius - origin_x) / size))
-        boxes[j, 1] = int(math.floor((max(ax, bx) + radius - origin_x) / size))
-        boxes[j, 2] = int(math.floor((min(ay, by) - radius - origin_y) / size))
-        boxes[j, 3] = int(math.floor((max(ay, by) + radius - origin_y) / size))
-        total += (boxes[j, 1] - boxes[j, 0] + 1) * (boxes[j, 3] - boxes[j, 2] + 1)
+        boxes[j, 0] = max(int(math.ceil((min(ax, bx) - reach - origin_x) / size - 0.5)), 0)
+        boxes[j, 1] = min(int(math.floor((max(ax, bx) + reach - origin_x) / size - 0.5)), nx - 1)
+        boxes[j, 2] = max(int(math.ceil((min(ay, by) - reach - origin_y) / size - 0.5)), 0)
+        boxes[j, 3] = min(int(math.floor((max(ay, by) + reach - origin_y) / size - 0.5)), ny - 1)
+        total += (max(boxes[j, 1] - boxes[j, 0] + 1, 0)
+                  * max(boxes[j, 3] - boxes[j, 2] + 1, 0))
     pair_cell = np.empty(total, dtype=np.int64)
     pair_seg = np.empty(total, dtype=np.int64)
     counts = np.zeros(nx * ny, dtype=np.int64)
