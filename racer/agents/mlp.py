@@ -279,9 +279,15 @@ def _unrolled_6442(hidden):
             k1 = _squash(0.0 + h0 * w[25] + h1 * w[29] + h2 * w[33] + h3 * w[37], hidden)
             k2 = _squash(0.0 + h0 * w[26] + h1 * w[30] + h2 * w[34] + h3 * w[38], hidden)
             k3 = _squash(0.0 + h0 * w[27] + h1 * w[31] + h2 * w[35] + h3 * w[39], hidden)
-            o0 = _sigmoid(0.0 + k0 * w[40] + k1 * w[42] + k2 * w[44] + k3 * w[46])
-            out[i, 0] = 2.0 * o0 - 1.0 if as_actions else o0
-            out[i, 1] = _sigmoid(0.0 + k0 * w[41] + k1 * w[43] + k2 * w[45] + k3 * w[47])
+            out[i, 0] = 0.0 + k0 * w[40] + k1 * w[42] + k2 * w[44] + k3 * w[46]
+            out[i, 1] = 0.0 + k0 * w[41] + k1 * w[43] + k2 * w[45] + k3 * w[47]
+        # the sigmoids in a pass of their own: exp is a call, and a call inside the sums
+        # spilled the registers that hold them (a quarter of the time)
+        for i in range(genomes.shape[0]):
+            if every or live[i]:
+                o0 = _sigmoid(out[i, 0])
+                out[i, 0] = 2.0 * o0 - 1.0 if as_actions else o0
+                out[i, 1] = _sigmoid(out[i, 1])
 
     return forward
 
