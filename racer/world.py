@@ -171,8 +171,7 @@ class World:
                 raise ValueError(f"{len(new)} new tracks for {len(tracks)} track indices")
             self._set_tracks(tracks, new)
         self._started[tracks] = self.tick
-        cars = (self._all[self._cars[tracks[0]]] if len(tracks) == 1 else
-                np.concatenate([self._all[self._cars[t]] for t in tracks] or [self._all[:0]]))
+        cars = np.concatenate([self._all[self._cars[t]] for t in tracks] or [self._all[:0]])
         self._put_on_start(tracks, cars)
         return self._obs.copy()
 
