@@ -44,6 +44,7 @@ from racer.car.params import (
 )
 from racer.car.physics import move_cars
 from racer.car.road import Road
+from racer.car.score import rank
 from racer.car.sensors import read_sensors, wall_clearance
 from racer.car.wallgrid import WallGrid
 from racer.errors import ActionError
@@ -396,18 +397,6 @@ def _cars_of(track_index: np.ndarray, track: int) -> slice | np.ndarray:
     if len(cars) and cars[-1] - cars[0] + 1 == len(cars):
         return slice(int(cars[0]), int(cars[-1]) + 1)
     return cars if len(cars) else slice(0, 0)
-
-
-def laps(score, k: int):
-    """Laps completed at a score (an int or an array) on a track of k checkpoints: the first
-    checkpoint counted is the spawn's own, so the first lap closes at k + 1."""
-    return np.maximum(np.asarray(score) - 1, 0) // k
-
-
-def rank(score: np.ndarray, distance: np.ndarray) -> np.ndarray:
-    """Indices of cars, best first: more checkpoints first; ties go to the car closer to
-    its next checkpoint; remaining ties to the lower index."""
-    return np.lexsort((np.arange(len(score)), distance, -np.asarray(score)))
 
 
 def as_actions(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from racer.bench import _breakdown
+from racer.bench.sim import _breakdown
 from racer.cli import main
 
 BREAKDOWN = ("network_us_a_tick", "network_ns_a_live_car", "step_us_a_tick",

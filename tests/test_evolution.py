@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from racer.agents.evolution import Evolution, breed, mutate
+from racer.car.score import rank
 from racer.config import EvolutionConfig
 from racer.training import Session
-from racer.world import rank
 
 PAPER = EvolutionConfig(elitism=False, tracks_per_generation=1)  # configs/ea_paper.toml
 

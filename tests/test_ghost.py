@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 from racer.agents.pursuit import PursuitController
-from racer.ghost import Ghost, GhostRecorder, ghost_dir, ghost_path
+from racer.car.score import laps
+from racer.race.ghost import Ghost, GhostRecorder, ghost_dir, ghost_path
 from racer.track import Track, generate_track
-from racer.world import TICKS_PER_SECOND, World, laps
+from racer.world import TICKS_PER_SECOND, World
 
 
 def drive(track, recorder: GhostRecorder, ticks: int, slower: float = 1.0,

@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 from conftest import corridor
 
-from racer.laps import LapTimes, standings
-from racer.world import World, laps, rank
+from racer.car.score import laps, rank
+from racer.race.lap_times import LapTimes, standings
+from racer.world import World
 
 SQUARE = np.array([[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0], [0.0, 1000.0]])
 K = len(SQUARE)

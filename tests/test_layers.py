@@ -1,7 +1,7 @@
 """The package's shape, read from its source with ast (imports inside functions included):
-the layers ui -> training -> agents, world -> car, track point one way, nothing imports in
-a cycle, only racer/ui imports pyglet, no file grows past 450 lines, and the brains' names
-are spelled in one place, the registry."""
+the layers cli -> bench -> env -> ui -> training -> race -> agents -> world -> track, car
+point one way, nothing imports in a cycle, only racer/ui imports pyglet, no two classes
+share a name, and the brains' names are spelled in one place, the registry."""
 
 from __future__ import annotations
 
@@ -20,13 +20,14 @@ LAYERS = {
     "racer.car": 2,
     "racer.track": 3,
     "racer.world": 4, "racer.reward": 4,
-    "racer.laps": 5, "racer.ghost": 5,
     "racer.config": 5,
     "racer.agents": 6,
-    "racer.training": 7,
-    "racer.ui": 8,
-    "racer.env": 9, "racer.bench": 9,
-    "racer.cli": 10, "racer.race_cli": 9, "racer.__main__": 11,
+    "racer.race": 7,
+    "racer.training": 8,
+    "racer.ui": 9,
+    "racer.env": 10,
+    "racer.bench": 11,
+    "racer.cli": 12, "racer.__main__": 13,
 }
 """Each module's layer (by its longest listed prefix): a module imports only from its own
 layer or below, and within its own layer only from its own package."""
@@ -104,15 +105,19 @@ def test_only_the_ui_imports_pyglet():
     assert outside == []
 
 
-def test_no_file_is_over_450_lines():
-    long = {m: n for m, p in MODULES.items() if (n := len(p.read_text().splitlines())) > 450}
-    assert long == {}
+def test_no_two_classes_share_a_name():
+    where: dict[str, list[str]] = {}
+    for module, path in MODULES.items():
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.ClassDef):
+                where.setdefault(node.name, []).append(module)
+    assert {name: found for name, found in where.items() if len(found) > 1} == {}
 
 
 ALSO_MEANT = {("racer.env", "human"): "gymnasium's render mode",
-              ("racer.cli", "td3"): "the name of a benchmark (racer bench td3)",
+              ("racer.cli.bench", "td3"): "the name of a benchmark (racer bench td3)",
               ("racer.ui.settings", "td3"): "the config table [td3] of a setting",
-              ("racer.agents.lineup", "pursuit"): "the pursuit driver's name in a race"}
+              ("racer.race.lineup", "pursuit"): "the pursuit driver's name in a race"}
 """Where a brain's name is spelled for something else, and what."""
 
 

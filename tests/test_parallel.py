@@ -14,11 +14,12 @@ from racer.agents.mlp import MLPPopulation
 from racer.agents.network import NetworkBrain
 from racer.agents.pursuit import PursuitBrain
 from racer.car.params import CarParams
+from racer.car.score import laps
 from racer.config import EvolutionConfig
 from racer.track import generate_track
 from racer.training import Session
 from racer.training.evaluate import Validation, evaluate, evaluation_tracks
-from racer.world import World, laps
+from racer.world import World
 
 
 def steady_driver() -> NetworkBrain:

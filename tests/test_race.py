@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from test_models import original_save
 
-from racer.agents.lineup import Entrant, Lineup, unique_names
 from racer.agents.pursuit import PursuitBrain
-from racer.agents.registry import lineup as make_lineup
 from racer.car import CarParams
 from racer.cli import main
 from racer.errors import RacerError
+from racer.race.lineup import Entrant, Lineup, unique_names
+from racer.race.lineup import lineup as make_lineup
+from racer.race.race import HeadlessRace
 from racer.track import generate_track
-from racer.training.race import Race
 
 RESULT_KEYS = {"position", "name", "checkpoints", "laps", "best_lap", "finish_s", "crashed"}
 
@@ -49,7 +49,7 @@ def test_race_headless_json_ranks_two_saved_models_and_the_pursuit_driver(models
 
 def test_each_car_drives_with_its_own_dynamics(models):
     lineup = make_lineup([models[2]], pursuit=True)
-    race = Race(lineup, generate_track(1), n_laps=1)
+    race = HeadlessRace(lineup, generate_track(1), n_laps=1)
     params = race.world.params
     saved = CarParams(acceleration=2.0, friction=0.95, max_speed=35.0, rotation_speed=3.5)
     assert lineup.params == [saved, CarParams()]
@@ -58,8 +58,8 @@ def test_each_car_drives_with_its_own_dynamics(models):
 
 def test_the_pursuit_driver_drives_its_own_car_among_others():
     """A driver that reads the world answers for every car: its own row is taken."""
-    alone = Race(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(2), n_laps=1).run()
-    pack = Race(Lineup([Entrant(f"p{i}", PursuitBrain(1)) for i in range(3)]),
+    alone = HeadlessRace(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(2), n_laps=1).run()
+    pack = HeadlessRace(Lineup([Entrant(f"p{i}", PursuitBrain(1)) for i in range(3)]),
                 generate_track(2), n_laps=1).run()
     assert {r["finish_s"] for r in pack} == {alone[0]["finish_s"]}  # the same drive, thrice
     assert [r["position"] for r in pack] == [1, 2, 3]
@@ -67,7 +67,7 @@ def test_the_pursuit_driver_drives_its_own_car_among_others():
 
 def test_positions_finished_first_then_by_checkpoints():
     lineup = Lineup([Entrant("p", PursuitBrain(1)), Entrant("slow", StandStill())])
-    results = Race(lineup, generate_track(0), n_laps=1).run()
+    results = HeadlessRace(lineup, generate_track(0), n_laps=1).run()
     assert [r["name"] for r in results] == ["p", "slow"]
     assert results[1]["finish_s"] is None and results[1]["laps"] == 0
     assert results[1]["checkpoints"] == 1  # the spawn's, on the first tick
@@ -93,12 +93,12 @@ def test_bad_race_input_is_one_line(capsys, tmp_path):
     assert main(["race", str(tmp_path / "nothing"), "--headless"]) == 2
     assert "nothing" in capsys.readouterr().err
     with pytest.raises(RacerError):
-        Race(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(0), n_laps=0)
+        HeadlessRace(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(0), n_laps=0)
 
 
 def test_a_finished_car_s_result_is_what_it_had_when_it_finished():
     lineup = Lineup([Entrant("p", PursuitBrain(1)), Entrant("q", StandStill())])
-    race = Race(lineup, generate_track(0), n_laps=1)
+    race = HeadlessRace(lineup, generate_track(0), n_laps=1)
     while race.record.finished_at[0] < 0:
         race.step()
     at_finish = int(race.world.score[0])

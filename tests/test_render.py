@@ -98,7 +98,7 @@ def update_cars(cars: render.CarsView, world: World, **kw) -> None:
 
 def test_frame_is_not_blank(window, track):
     fit_view(window, track)
-    view = render.TrackView(track)
+    view = render.TrackDrawing(track)
     img = frame(window, view)
     view.delete()
     colours, counts = np.unique(img.reshape(-1, 3), axis=0, return_counts=True)
@@ -108,7 +108,7 @@ def test_frame_is_not_blank(window, track):
 
 def test_grass_and_asphalt_fill_the_frame_in_sensible_shares(window, track):
     fit_view(window, track)
-    view = render.TrackView(track)
+    view = render.TrackDrawing(track)
     img = frame(window, view)
     view.delete()
     grass = share_near(img, [render.GRASS, render.GRASS_STRIPE])
@@ -122,7 +122,7 @@ def test_start_line_is_chequered_across_gate_0(window, track):
     left, right = track.gates[0]
     mid = (left + right) / 2
     to_pixel = set_view(window, 2.0, *mid)
-    view = render.TrackView(track)
+    view = render.TrackDrawing(track)
     img = frame(window, view)
     view.delete()
     samples = [img[to_pixel(*(left + t * (right - left)))[::-1]] for t in np.linspace(0.1, 0.9, 9)]
@@ -134,10 +134,10 @@ def test_start_line_is_chequered_across_gate_0(window, track):
 
 def test_track_view_rebuilt_for_another_track_changes_the_picture(window, track):
     fit_view(window, track)
-    first = render.TrackView(track)
+    first = render.TrackDrawing(track)
     a = frame(window, first)
     first.delete()
-    second = render.TrackView(generate_track(11))
+    second = render.TrackDrawing(generate_track(11))
     b = frame(window, second)
     second.delete()
     changed = (np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > 30).mean()
@@ -146,7 +146,7 @@ def test_track_view_rebuilt_for_another_track_changes_the_picture(window, track)
 
 def test_deleted_track_view_draws_nothing(window, track):
     fit_view(window, track)
-    view = render.TrackView(track)
+    view = render.TrackDrawing(track)
     view.delete()
     img = frame(window, view)
     assert img.max() == img.min()  # only the clear colour
@@ -159,7 +159,7 @@ def _car_contrast(window, track, alive: bool, angle: float = 0.0) -> np.ndarray:
     """Per-pixel change a car at checkpoint 2 makes on the track, viewed at zoom 2."""
     x, y = track.checkpoints[2]
     set_view(window, 2.0, x, y)
-    road = render.TrackView(track)
+    road = render.TrackDrawing(track)
     cars = render.CarsView(1)
     background = frame(window, road)
     cars.update(np.array([x]), np.array([y]), np.array([angle]), np.array([alive]))
@@ -302,7 +302,7 @@ def _ray_hits(world: World, car: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _with_and_without_debug(window, track, world, car: int, centre_on: int):
     to_pixel = set_view(window, 1.0, world.x[centre_on], world.y[centre_on])
-    road, cars, debug = render.TrackView(track), render.CarsView(10), render.DebugView(track)
+    road, cars, debug = render.TrackDrawing(track), render.CarsView(10), render.DebugView(track)
     update_cars(cars, world, selected=car)
     debug.update(world, car)
     without = frame(window, road, cars)
@@ -386,7 +386,7 @@ def test_full_frame_snapshot(window, track, tmp_path):
     """Track, 10 cars (one crashed) and the debug view: written as a PNG for a look."""
     world = spread_world(track, 10, crashed=(3,))
     fit_view(window, track)
-    road, cars, debug = render.TrackView(track), render.CarsView(10), render.DebugView(track)
+    road, cars, debug = render.TrackDrawing(track), render.CarsView(10), render.DebugView(track)
     update_cars(cars, world, selected=0, labels=[str(s) for s in world.score])
     debug.update(world, 0)
     img = frame(window, road, cars, debug)

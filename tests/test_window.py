@@ -343,7 +343,7 @@ def test_racer_race_opens_the_window_only_where_there_is_a_display(monkeypatch, 
 
 
 def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
-    from racer.ghost import Ghost
+    from racer.race.ghost import Ghost
 
     window = make_app(tmp_path, brain="human")
     track = window.session.world.track

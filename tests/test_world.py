@@ -7,8 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from racer.agents.mlp import MLPPopulation
+from racer.car.score import laps
 from racer.track import generate_track
-from racer.world import EPISODE_TICKS, World, laps
+from racer.world import EPISODE_TICKS, World
 
 
 def test_crash_when_closer_than_30_px_to_a_wall(backend):

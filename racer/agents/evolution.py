@@ -20,8 +20,8 @@ from racer.agents.mlp import MLPPopulation, genome_size
 from racer.agents.models import NETWORK_FILE, save_network
 from racer.agents.network import NetworkBrain
 from racer.car.params import CarParams
+from racer.car.score import rank
 from racer.config import EvolutionConfig
-from racer.world import rank
 
 INIT, BREED = 0xE0, 0xE1
 

@@ -33,12 +33,9 @@ class Inputs:
     """A run directory or model file to drive with."""
     final: bool = False
     """A run directory's latest model rather than its best by validation."""
-    models: tuple[str | os.PathLike[str], ...] = ()
-    """A race's saved models, one car each (racer race MODEL ...)."""
-    pursuit: bool = True
-    """A race has the pursuit driver too."""
-    human: bool = True
-    """A race has you too (the arrow keys)."""
+    lineup: Brain | None = None
+    """A race's drivers, one car each (racer.race.lineup builds them: saved models, the
+    pursuit driver, you)."""
 
 
 @dataclass(frozen=True)
@@ -126,16 +123,9 @@ def _saved(config: Config, seed: int, inputs: Inputs) -> Brain:
 
 
 def _race(config: Config, seed: int, inputs: Inputs) -> Brain:
-    return lineup(inputs.models, inputs.pursuit, inputs.read_keys if inputs.human else None)
-
-
-def lineup(models, pursuit: bool = False, read_keys=None) -> Brain:
-    """A race's Lineup: the saved models (each loaded as racer eval does), the pursuit
-    driver, you (``read_keys``)."""
-    from racer.agents.lineup import Lineup, entrants, model_name
-
-    return Lineup(entrants([(model_name(m), load_brain(m)) for m in models], pursuit,
-                           read_keys))
+    if inputs.lineup is None:
+        raise RacerError("a race needs its drivers: racer race MODEL... [--pursuit] [--human]")
+    return inputs.lineup
 
 
 def _network_driver(path: Path, n_cars: int) -> Brain:

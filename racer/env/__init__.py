@@ -37,8 +37,8 @@ from racer.env.race import (
     TRAIN_START,
     TRAIN_TRACKS,
     EnvArgumentError,
-    Race,
     ResetNeeded,
+    SoloRace,
     action_space,
     check_arguments,
     frame_renderer,
@@ -217,7 +217,7 @@ class RaceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.max_ticks = int(max_ticks)
         self.car = params
         self.tracks = tracks
-        self._race = Race(reward, tracks, fixed, self.max_ticks, params, float(crash_penalty))
+        self._race = SoloRace(reward, tracks, fixed, self.max_ticks, params, float(crash_penalty))
         self._renderer: Any = None
         self._last_frame = 0.0
 

@@ -347,7 +347,7 @@ def car_infos(world, envs: np.ndarray | None, gained: np.ndarray, ticks: np.ndar
     every = slice(None) if envs is None else envs
     score = world.score[every]
     k = world.checkpoint_count[every]
-    done = np.maximum(score - 1, 0)  # checkpoints past the spawn's (racer.world.laps)
+    done = np.maximum(score - 1, 0)  # checkpoints past the spawn's (racer.car.score.laps)
     lap = done // k
     finished = (gained > 0) & (lap > np.maximum(done - gained, 0) // k)
     return {

@@ -19,11 +19,12 @@ import numpy as np
 from gymnasium import spaces
 
 from racer.car.params import OBS_SIZE, CarParams
+from racer.car.score import laps
 from racer.errors import ConfigError, RacerError
 from racer.reward import REWARDS, Reward
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
-from racer.world import World, as_actions, laps
+from racer.world import World, as_actions
 
 TRAIN_START = TRAIN_SEED_BASE
 """The first seed of the default training set: 2**30, as racer's own training tracks."""
@@ -152,7 +153,7 @@ def car_info(world: World, gained: int, tick: int, track_seed: int | None) -> di
     return info
 
 
-class Race:
+class SoloRace:
     """One car on one track: the choice of track, the World and the reward. RaceEnv is one
     of these; RaceVectorEnv holds N."""
 

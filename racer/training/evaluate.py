@@ -11,10 +11,10 @@ import numpy as np
 from racer.agents.base import Brain
 from racer.agents.network import NetworkBrain
 from racer.agents.pursuit import PursuitBrain
+from racer.car.score import laps as world_laps
 from racer.track import Track, generate_track
 from racer.training.session import TRAIN_SEED_BASE
 from racer.world import EPISODE_TICKS, World
-from racer.world import laps as world_laps
 
 VALIDATION_SEED_BASE = 2**29
 """Validation tracks have seeds 2**29, 2**29 + 1, ...: above racer eval's 0..29 (and any

@@ -26,10 +26,11 @@ from pyglet.window import key, mouse
 from racer.agents import registry
 from racer.config import Config
 from racer.errors import RacerError
-from racer.ghost import GhostRecorder
-from racer.laps import LapTimes
+from racer.race.ghost import GhostRecorder
+from racer.race.lap_times import LapTimes
+from racer.race.lineup import lineup
+from racer.race.race import RaceRecord, results_table, time_limit
 from racer.training import Session
-from racer.training.race import RaceRecord, results_table, time_limit
 from racer.training.rundir import newest_run
 from racer.ui.actions import RaceActions
 from racer.ui.camera import Camera
@@ -132,10 +133,12 @@ class App(RaceActions, pyglet.window.Window):
             setup = self.options.race or RaceSetup(tuple(str(r.path) for r in
                                                          self.menu.runs[:RACE_MODELS]))
             config = config.with_overrides("run", max_ticks=time_limit(setup.laps))
-            inputs = replace(inputs, models=setup.models, pursuit=setup.pursuit,
-                             human=setup.human)
         try:
             config.check()
+            if kind.races:
+                inputs = replace(inputs, lineup=lineup(
+                    setup.models, setup.pursuit,
+                    self._read_driving_keys if setup.human else None))
             shown = registry.model_path(model, self.options.final) if kind.watches and model \
                 else None
             brain = kind.build(config, config.run.seed, inputs)

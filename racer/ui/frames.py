@@ -66,7 +66,7 @@ class FrameRenderer:
         if self._tracks[slot] is not world.track:
             if self._track_views[slot] is not None:
                 self._track_views[slot].delete()
-            self._track_views[slot] = self._render.TrackView(world.track)
+            self._track_views[slot] = self._render.TrackDrawing(world.track)
             self._tracks[slot] = world.track
         self.camera.jump(world.x[0], world.y[0])
         window.view = self.camera.view(*FRAME_SIZE)

@@ -10,7 +10,8 @@ import numpy as np
 import pyglet
 from pyglet import shapes
 
-from racer.world import TICKS_PER_SECOND, laps
+from racer.car.score import laps
+from racer.world import TICKS_PER_SECOND
 
 PANEL = (20, 24, 28, 190)
 TEXT = (235, 238, 240, 255)

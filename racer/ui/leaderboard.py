@@ -1,5 +1,5 @@
 """The leaderboard: the race order in a panel anchored at the window's top-right corner,
-drawn in window px on top of the world. Its rows are :func:`racer.laps.standings`'."""
+drawn in window px on top of the world. Its rows are :func:`racer.race.lap_times.standings`'."""
 
 from __future__ import annotations
 

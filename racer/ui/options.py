@@ -8,7 +8,7 @@ from pathlib import Path
 
 from racer.agents import registry
 from racer.config import Config
-from racer.laps import LapTimes
+from racer.race.lap_times import LapTimes
 from racer.track import Track
 from racer.training import Session
 

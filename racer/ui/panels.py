@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections import deque
 
 from racer.agents.inspect import lineage, network_of, q_values
-from racer.laps import standings
+from racer.race.lap_times import standings
 from racer.training.history import WINDOW
 from racer.ui.chart import MAX_POINTS, LiveChart
 from racer.ui.hud import Hud

@@ -6,7 +6,7 @@ this module transforms anything itself. This module says what the world looks li
 colours, sizes and shapes); :mod:`racer.ui.mesh` holds the shader, vertex lists and numpy
 triangle builders it draws with. Each view owns one ``pyglet.graphics.Batch``:
 
-- :class:`TrackView`: the static track (grass, asphalt, white edge lines, red and white
+- :class:`TrackDrawing`: the static track (grass, asphalt, white edge lines, red and white
   kerbs on the bends, the chequered start line), one vertex list built once per track and
   drawn in one call;
 - :class:`CarsView`: N tinted car sprites, the selected car's highlight ring and optional
@@ -178,7 +178,7 @@ def _start_line(track: Track) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------------- views
 
 
-class TrackView:
+class TrackDrawing:
     """Static geometry of one track, built once per track (never per frame) into its own
     Batch: grass well beyond ``track.bounds``, asphalt, white edge lines, red and white
     kerbs on the bends, the chequered start line across gate 0. One draw call."""

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from racer.ui.render import CarsView, DebugView, TrackView
-from racer.world import World, rank
+from racer.car.score import rank
+from racer.ui.render import CarsView, DebugView, TrackDrawing
+from racer.world import World
 
 GHOST_ALIVE = np.array([False])
 """The ghost is drawn as a crashed car is: translucent."""
@@ -37,7 +38,7 @@ class RaceScene:
                 and len(self.cars_view.sprites) == world.n_cars):
             return False
         self.delete()
-        self.track_view = TrackView(world.track)
+        self.track_view = TrackDrawing(world.track)
         self.cars_view = CarsView(world.n_cars)
         self.debug_view = DebugView(world.track)
         self._track = world.track

@@ -3,12 +3,12 @@ SyncVectorEnv over the same RaceEnv, on one core, side by side in one run."""
 
 from __future__ import annotations
 
-import os
 import time
 
 import gymnasium
 import numpy as np
 
+from racer.bench.one_core import pin_to_one_core
 from racer.env import RaceEnv, RaceVectorEnv
 
 
@@ -31,8 +31,7 @@ def bench_env(envs: int = 64, seconds: float = 3.0, seed: int = 0,
     Only ``step()`` is timed; the actions come from ``policy``: "steady" (steady_policy,
     from the observations) or "random" (uniform over the action space: most episodes end
     in a crash within 100 steps, so resets, each making a track, weigh in)."""
-    if hasattr(os, "sched_setaffinity"):  # one core, as racer.bench's benchmarks run
-        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    pin_to_one_core()
     ours = RaceVectorEnv(num_envs=envs)
     theirs = gymnasium.vector.SyncVectorEnv([RaceEnv] * envs)
     rng = np.random.default_rng(seed)

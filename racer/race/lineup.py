@@ -86,3 +86,12 @@ def entrants(models: list[tuple[str, Brain]], pursuit: bool = False,
         raise RacerError("a race needs at least one driver: MODEL paths, --pursuit or --human")
     names = unique_names([name for name, _ in found])
     return [Entrant(name, brain) for name, (_, brain) in zip(names, found, strict=True)]
+
+
+def lineup(models, pursuit: bool = False, read_keys=None) -> Lineup:
+    """A race's Lineup: the saved models (each loaded as racer eval does), the pursuit
+    driver, you (``read_keys``: the window's arrow keys)."""
+    from racer.agents.registry import load_brain
+
+    return Lineup(entrants([(model_name(m), load_brain(m)) for m in models], pursuit,
+                           read_keys))

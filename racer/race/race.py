@@ -5,7 +5,7 @@ A car finishes when it completes the laps; the race ends when every car has fini
 crashed, or at its time limit (``TIME_PER_LAP`` s a lap). Positions: finished cars by
 finishing time, then the others by checkpoints (ties: closer to the next checkpoint).
 :class:`RaceRecord` keeps that score for any world (the window's Session's too);
-:class:`Race` drives a line-up through one race headless.
+:class:`HeadlessRace` drives a line-up through one race headless.
 """
 
 from __future__ import annotations
@@ -14,11 +14,12 @@ import math
 
 import numpy as np
 
-from racer.agents.lineup import Lineup
+from racer.car.score import laps, rank
 from racer.errors import RacerError
-from racer.laps import LapTimes
+from racer.race.lap_times import LapTimes
+from racer.race.lineup import Lineup
 from racer.track import Track
-from racer.world import TICKS_PER_SECOND, World, laps, rank
+from racer.world import TICKS_PER_SECOND, World
 
 TIME_PER_LAP = 45.0
 """Seconds a lap the race allows (the pursuit driver laps a track in 10 to 15 s)."""
@@ -83,7 +84,7 @@ class RaceRecord:
         return rows
 
 
-class Race:
+class HeadlessRace:
     """One race of ``lineup`` on ``track`` over ``n_laps`` laps, a tick at a time."""
 
     def __init__(self, lineup: Lineup, track: Track, n_laps: int = 3) -> None:

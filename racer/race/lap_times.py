@@ -1,6 +1,6 @@
 """Lap times and standings of a race, as a viewer expects them.
 
-A lap closes when ``racer.world.laps(score, K)`` rises: at scores K + 1, 2K + 1, ... (the
+A lap closes when ``racer.car.score.laps(score, K)`` rises: at scores K + 1, 2K + 1, ... (the
 spawn's own checkpoint counts first, on tick 1). A lap's time is the ticks since the car's
 previous lap closed (the first lap: since tick 0, the start) divided by TICKS_PER_SECOND,
 in seconds. Arrays over cars, (N,); no per-car Python loops on the per-tick path.
@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from racer.world import TICKS_PER_SECOND, laps, rank
+from racer.car.score import laps, rank
+from racer.world import TICKS_PER_SECOND
 
 
 class LapTimes:
@@ -65,7 +66,7 @@ class LapTimes:
 
 def standings(world, lap_times: LapTimes | None = None, top: int | None = None,
               also: int | None = None) -> list[dict]:
-    """The race order, best first (``racer.world.rank``: checkpoints, then closest to the
+    """The race order, best first (``racer.car.score.rank``: checkpoints, then closest to the
     next): one dict a car, {"rank": 1.., "car": index, "checkpoints": score, "lap": laps
     completed, "gap": checkpoints behind the first row (0 for it), "crashed": bool,
     "best_lap": seconds or None}. ``top``: only the first ``top`` rows; ``also``: a car

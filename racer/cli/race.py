@@ -43,8 +43,8 @@ def race_track(track_file: str | None, seed: int):
 
 
 def run(args: argparse.Namespace) -> int:
-    from racer.agents.registry import lineup
-    from racer.training.race import Race, results_table
+    from racer.race.lineup import lineup
+    from racer.race.race import HeadlessRace, results_table
 
     if args.laps < 1:
         raise RacerError(f"--laps {args.laps}: must be a whole number of at least 1")
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.human:
         raise RacerError("--human drives with the window's arrow keys: leave out --headless")
-    race = Race(lineup(args.models, args.pursuit), track, args.laps)
+    race = HeadlessRace(lineup(args.models, args.pursuit), track, args.laps)
     results = race.run()
     if args.json:
         print(json.dumps({"track_seed": track.seed, "laps": args.laps, "results": results}))

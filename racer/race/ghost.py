@@ -15,9 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from racer.car.score import laps
 from racer.errors import RacerError
 from racer.files import atomic_write, read_npz
-from racer.world import TICKS_PER_SECOND, laps
+from racer.world import TICKS_PER_SECOND
 
 
 def ghost_dir() -> Path:

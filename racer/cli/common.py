@@ -1,0 +1,58 @@
+"""What several sub-commands share: the --brain option, checks of counts and seeds, loading
+a model, printing a result."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from racer.errors import RacerError
+
+
+def brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
+    """--brain NAME (and its old name --agent), its choices from the registry."""
+    parser.add_argument("--brain", "--agent", dest="brain", metavar="NAME",
+                        choices=[k.name for k in kinds], help=help)
+
+
+def positive(value: int, name: str) -> int:
+    if value < 1:
+        raise RacerError(f"--{name} {value}: must be a whole number of at least 1")
+    return value
+
+
+def cars(value: int) -> int:
+    from racer.config import MAX_NETWORKS
+
+    if not 1 <= value <= MAX_NETWORKS:
+        raise RacerError(f"--cars {value}: must be a whole number of at least 1 and at most "
+                         f"{MAX_NETWORKS:,}")
+    return value
+
+
+def seed(value: int | None) -> None:
+    """Every --seed takes what a run seed takes (run.seed in a config)."""
+    if value is not None and not 0 <= value < 2**31:
+        raise RacerError(f"--seed {value}: must be a whole number in [0, 2**31)")
+
+
+def load_model(path: str, final: bool):
+    """(the model file MODEL names, a brain driving with it); the loaders refuse a damaged
+    file, or one of NaN weights, in one line naming it."""
+    from racer.agents import registry
+
+    return registry.model_path(path, final), registry.load_brain(path, final=final)
+
+
+def report(result: dict, as_json: bool) -> None:
+    """A result as one JSON object, or as aligned ``key  value`` lines."""
+    if as_json:
+        print(json.dumps(result))
+        return
+    width = max(map(len, result))
+    for key, value in result.items():
+        shown = f"{value:,}" if isinstance(value, int) else value
+        if isinstance(value, list):  # the races: one line each would flood; --json has them
+            shown = f"{len(value)}" + (f" (maxima {', '.join(str(r['max']) for r in value)})"
+                                       if value and isinstance(value[0], dict) else "")
+        print(f"{key:<{width}}  {shown}")
