@@ -11,13 +11,14 @@ from pyglet.math import Mat4  # noqa: E402
 from pyglet.window import key, mouse  # noqa: E402
 
 from racer.agents.pursuit import PursuitController  # noqa: E402
+from racer.car.score import laps  # noqa: E402
 from racer.errors import TrackError  # noqa: E402
 from racer.track import Track, generate_track  # noqa: E402
 from racer.track.edit import cells_around_the_border  # noqa: E402
 from racer.ui.display import gl_config  # noqa: E402
 from racer.ui.editor import Editor  # noqa: E402
 from racer.ui.render import ASPHALT  # noqa: E402
-from racer.world import World, laps  # noqa: E402
+from racer.world import World  # noqa: E402
 
 W, H = 1280, 720
 
