@@ -12,7 +12,7 @@ from pyglet.window import key  # noqa: E402
 from racer.agents import registry  # noqa: E402
 from racer.agents.models import load_network  # noqa: E402
 from racer.ui.app import KEYMAP, App, AppOptions, help_text  # noqa: E402
-from racer.ui.render import ASPHALT, GRASS  # noqa: E402
+from racer.ui.world.render import ASPHALT, GRASS  # noqa: E402
 
 
 def make_app(tmp_path, **options) -> App:

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 pyglet.options["headless"] = True
 
-from racer.ui.chart import MAX_COLOUR, MAX_POINTS, LiveChart, nice_ticks  # noqa: E402
+from racer.ui.panels.chart import MAX_COLOUR, MAX_POINTS, LiveChart, nice_ticks  # noqa: E402
 
 
 def rows(n: int, val_every: int = 0) -> list[dict]:

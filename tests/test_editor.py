@@ -1,4 +1,4 @@
-"""The track editor page (racer/ui/editor.py) in pyglet's headless mode: real mouse and
+"""The track editor page (racer/ui/pages/editor.py) in pyglet's headless mode: real mouse and
 key events queued on a hidden window whose handlers call the Editor, as the App's will."""
 
 import pyglet
@@ -16,8 +16,8 @@ from racer.errors import TrackError  # noqa: E402
 from racer.track import Track, generate_track  # noqa: E402
 from racer.track.edit import cells_around_the_border  # noqa: E402
 from racer.ui.display import gl_config  # noqa: E402
-from racer.ui.editor import Editor  # noqa: E402
-from racer.ui.render import ASPHALT  # noqa: E402
+from racer.ui.pages.editor import Editor  # noqa: E402
+from racer.ui.world.render import ASPHALT  # noqa: E402
 from racer.world import World  # noqa: E402
 
 W, H = 1280, 720

@@ -378,7 +378,7 @@ def test_crash_penalty_is_subtracted_on_the_crash():
 
 
 def test_rgb_array_frame_shows_grass_and_asphalt_round_the_car(headless_gl):
-    from racer.ui.render import ASPHALT, GRASS
+    from racer.ui.world.render import ASPHALT, GRASS
 
     env = RaceEnv(render_mode="rgb_array")
     env.reset(options=on(3))

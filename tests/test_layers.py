@@ -116,7 +116,7 @@ def test_no_two_classes_share_a_name():
 
 ALSO_MEANT = {("racer.env", "human"): "gymnasium's render mode",
               ("racer.cli.bench", "td3"): "the name of a benchmark (racer bench td3)",
-              ("racer.ui.settings", "td3"): "the config table [td3] of a setting",
+              ("racer.ui.pages.settings", "td3"): "the config table [td3] of a setting",
               ("racer.race.lineup", "pursuit"): "the pursuit driver's name in a race"}
 """Where a brain's name is spelled for something else, and what."""
 

@@ -13,9 +13,9 @@ import numpy as np  # noqa: E402
 import pyglet.window  # noqa: E402
 import pytest  # noqa: E402
 
-from racer.ui import leaderboard  # noqa: E402
-from racer.ui.leaderboard import HEADER, Leaderboard, row_text  # noqa: E402
-from racer.ui.render import CAR_COLOURS, HIGHLIGHT  # noqa: E402
+from racer.ui.panels import leaderboard  # noqa: E402
+from racer.ui.panels.leaderboard import HEADER, Leaderboard, row_text  # noqa: E402
+from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT  # noqa: E402
 
 W, H = 640, 400
 

@@ -22,9 +22,9 @@ from racer.car.params import CarParams  # noqa: E402
 from racer.config import Config, write_config  # noqa: E402
 from racer.training.rundir import list_runs  # noqa: E402
 from racer.ui.app import help_text  # noqa: E402
-from racer.ui.menu import Menu, Pick  # noqa: E402
-from racer.ui.overlay import Overlay, ui_scale  # noqa: E402
-from racer.ui.settings import SETTINGS, Settings, settings_for  # noqa: E402
+from racer.ui.pages.picker import Menu, Pick  # noqa: E402
+from racer.ui.pages.settings import SETTINGS, Settings, settings_for  # noqa: E402
+from racer.ui.panels.overlay import Overlay, ui_scale  # noqa: E402
 
 SIZES = [(800, 600), (1280, 720), (1920, 1080)]
 NAMES = [k.name for k in registry.BRAINS]

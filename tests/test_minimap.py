@@ -1,4 +1,4 @@
-"""The minimap (racer/ui/minimap.py) in pyglet's headless mode: dots where the cars are,
+"""The minimap (racer/ui/panels/minimap.py) in pyglet's headless mode: dots where the cars are,
 crashed ones dimmed, the selected one marked, the camera's view as a rectangle, clicks
 back to world px, and a camera fit that shows the whole track."""
 
@@ -12,14 +12,14 @@ from pyglet.math import Mat4  # noqa: E402
 
 from racer.track import generate_track  # noqa: E402
 from racer.ui.display import gl_config  # noqa: E402
-from racer.ui.minimap import (  # noqa: E402
+from racer.ui.panels.minimap import (  # noqa: E402
     CRASHED_ALPHA,
     PAD,
     Minimap,
     fit_track,
     view_rect,
 )
-from racer.ui.render import CAR_COLOURS, HIGHLIGHT  # noqa: E402
+from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT  # noqa: E402
 from racer.world import World  # noqa: E402
 
 W, H = 1280, 720

@@ -20,8 +20,8 @@ import pytest  # noqa: E402
 from racer.agents.evolution import Evolution  # noqa: E402
 from racer.agents.inspect import NetworkView, lineage, network_of, q_values  # noqa: E402
 from racer.config import EvolutionConfig, TD3Config  # noqa: E402
-from racer.ui import network_view  # noqa: E402
-from racer.ui.network_view import (  # noqa: E402
+from racer.ui.panels import network_view  # noqa: E402
+from racer.ui.panels.network_view import (  # noqa: E402
     INPUTS,
     MAX_LINES,
     MAX_NEURONS,

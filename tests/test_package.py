@@ -35,7 +35,7 @@ def test_python_m_racer_is_the_command_line(tmp_path):
 
 def test_the_sprites_load_through_importlib_resources(tmp_path, monkeypatch):
     pyglet = pytest.importorskip("pyglet")
-    from racer.ui import render
+    from racer.ui.world import render
 
     monkeypatch.chdir(tmp_path)  # nothing is looked up from the working directory
     assert render.ASSETS == importlib.resources.files("racer") / "assets"

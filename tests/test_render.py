@@ -19,7 +19,7 @@ from pyglet.math import Mat4, Vec3  # noqa: E402
 
 from racer.car.params import RAY_ENDS  # noqa: E402
 from racer.track import generate_track  # noqa: E402
-from racer.ui import render  # noqa: E402
+from racer.ui.world import render  # noqa: E402
 from racer.world import World  # noqa: E402
 
 W, H = 640, 400

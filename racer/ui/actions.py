@@ -14,10 +14,10 @@ from racer.agents import registry
 from racer.errors import RacerError
 from racer.track import generate_track
 from racer.training.rundir import RunDir
-from racer.ui.editor import Editor
 from racer.ui.keys import help_text
-from racer.ui.minimap import fit_track
 from racer.ui.pace import SPEEDS
+from racer.ui.pages.editor import Editor
+from racer.ui.panels.minimap import fit_track
 
 MAX_SEED_DIGITS = 10
 COUNTDOWN = 3.0

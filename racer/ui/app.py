@@ -33,19 +33,19 @@ from racer.race.race import RaceRecord, results_table, time_limit
 from racer.training import Session
 from racer.training.rundir import newest_run
 from racer.ui.actions import RaceActions
-from racer.ui.camera import Camera
 from racer.ui.display import gl_config
-from racer.ui.editor import Editor
-from racer.ui.hud import race_status
 from racer.ui.keys import KEYMAP, help_text, keys_markdown
-from racer.ui.menu import Menu, Pick
 from racer.ui.options import AppOptions, KeptRun, RaceSetup
-from racer.ui.overlay import Overlay, ui_scale
 from racer.ui.pace import SPEEDS, TICK, Pacer, speed_text
-from racer.ui.panels import RacePanels
-from racer.ui.render import ASSETS, load_image
-from racer.ui.scene import RaceScene
-from racer.ui.worldtext import TextClock
+from racer.ui.pages.editor import Editor
+from racer.ui.pages.picker import Menu, Pick
+from racer.ui.panels.hud import race_status
+from racer.ui.panels.overlay import Overlay, ui_scale
+from racer.ui.panels.race_panels import RacePanels
+from racer.ui.world.camera import Camera
+from racer.ui.world.render import ASSETS, load_image
+from racer.ui.world.scene import RaceScene
+from racer.ui.world.worldtext import TextClock
 
 __all__ = ["App", "AppOptions", "KEYMAP", "RaceSetup", "SPEEDS", "help_text", "keys_markdown"]
 

@@ -42,9 +42,9 @@ class FrameRenderer:
 
     def __init__(self, visible: bool, slots: int = 1) -> None:
         pyglet = _import_pyglet(headless=not visible)
-        from racer.ui import render
-        from racer.ui.camera import Camera
         from racer.ui.display import gl_config
+        from racer.ui.world import render
+        from racer.ui.world.camera import Camera
 
         self._pyglet, self._render = pyglet, render
         width, height = FRAME_SIZE

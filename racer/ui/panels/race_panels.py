@@ -10,11 +10,11 @@ from collections import deque
 from racer.agents.inspect import lineage, network_of, q_values
 from racer.race.lap_times import standings
 from racer.training.history import WINDOW
-from racer.ui.chart import MAX_POINTS, LiveChart
-from racer.ui.hud import Hud
-from racer.ui.leaderboard import Leaderboard
-from racer.ui.minimap import Minimap, view_rect
-from racer.ui.network_view import Q_POINTS, NetworkPanel
+from racer.ui.panels.chart import MAX_POINTS, LiveChart
+from racer.ui.panels.hud import Hud
+from racer.ui.panels.leaderboard import Leaderboard
+from racer.ui.panels.minimap import Minimap, view_rect
+from racer.ui.panels.network_view import Q_POINTS, NetworkPanel
 
 LEADERBOARD_ROWS = 8
 CHART_ROWS = MAX_POINTS + WINDOW

@@ -1,6 +1,6 @@
 """The picker: the first screen of `racer`. A card for each brain of the registry
 (agents/registry.py) on the left; on the right the selected card's panel: its settings
-(ui/settings.py) for a brain that races, or for "Watch a saved model" the runs found in
+(pages/settings.py) for a brain that races, or for "Watch a saved model" the runs found in
 runs/, newest first, to choose from.
 
 The Menu owns the picker's input and answers with a ``Pick`` when the user starts one:
@@ -26,8 +26,8 @@ from pyglet.window import key
 from racer.agents import registry
 from racer.config import Config
 from racer.training.rundir import RunInfo, list_runs
-from racer.ui.overlay import ui_scale
-from racer.ui.settings import Setting, Settings, settings_for
+from racer.ui.pages.settings import Setting, Settings, settings_for
+from racer.ui.panels.overlay import ui_scale
 
 BACKGROUND = (34, 92, 52)
 CARD, CARD_SELECTED = (24, 28, 32, 220), (55, 110, 200, 240)

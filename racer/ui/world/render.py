@@ -3,7 +3,7 @@
 Everything here is drawn in world px (x right, y up, angles in degrees counter-clockwise
 from +x); the camera sets ``window.view`` to map the world onto the screen, so nothing in
 this module transforms anything itself. This module says what the world looks like (its
-colours, sizes and shapes); :mod:`racer.ui.mesh` holds the shader, vertex lists and numpy
+colours, sizes and shapes); :mod:`racer.ui.world.mesh` holds the shader, vertex lists and numpy
 triangle builders it draws with. Each view owns one ``pyglet.graphics.Batch``:
 
 - :class:`TrackDrawing`: the static track (grass, asphalt, white edge lines, red and white
@@ -30,7 +30,7 @@ import numpy as np
 import pyglet
 
 from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, RAY_ENDS
-from racer.ui.mesh import (
+from racer.ui.world.mesh import (
     Colour,
     DynamicMesh,
     Mesh,
@@ -46,7 +46,13 @@ from racer.ui.mesh import (
     segments_as_lines,
     unit,
 )
-from racer.ui.worldtext import PT, TextClock, WorldText, declutter, screen_text_shader  # noqa: F401
+from racer.ui.world.worldtext import (  # noqa: F401
+    PT,
+    TextClock,
+    WorldText,
+    declutter,
+    screen_text_shader,
+)
 
 if TYPE_CHECKING:
     from racer.track import Track

@@ -25,8 +25,8 @@ import pyglet
 from pyglet import shapes
 
 from racer.agents.inspect import NetworkView
-from racer.ui.hud import INPUT_NAMES, TEXT
-from racer.ui.mesh import Mesh, MeshGroup, discs, flat_shader, quads, segments_as_lines
+from racer.ui.panels.hud import INPUT_NAMES, TEXT
+from racer.ui.world.mesh import Mesh, MeshGroup, discs, flat_shader, quads, segments_as_lines
 
 INPUTS = (*INPUT_NAMES, "speed")
 """The six inputs, top to bottom: the rays left to right, then the speed."""

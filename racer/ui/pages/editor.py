@@ -23,8 +23,8 @@ from racer.errors import TrackError
 from racer.track import HALF_WIDTH, TILE, Track
 from racer.track.edit import TrackDraft, port_position
 from racer.track.layouts import COLS, ROWS, Cell
-from racer.ui.mesh import Mesh, MeshGroup, discs, flat_shader, quads, ring, segments_as_lines
-from racer.ui.render import ASPHALT, EDGE, GRASS, HIGHLIGHT, track_mesh
+from racer.ui.world.mesh import Mesh, MeshGroup, discs, flat_shader, quads, ring, segments_as_lines
+from racer.ui.world.render import ASPHALT, EDGE, GRASS, HIGHLIGHT, track_mesh
 
 PAGE = (20, 23, 27, 255)
 BACKGROUND = (34, 40, 46, 255)

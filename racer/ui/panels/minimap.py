@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyglet
 
-from racer.ui.mesh import (
+from racer.ui.world.mesh import (
     Mesh,
     MeshGroup,
     closed_strip,
@@ -28,7 +28,7 @@ from racer.ui.mesh import (
     ring,
     segments_as_lines,
 )
-from racer.ui.render import CAR_COLOURS, HIGHLIGHT
+from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT
 
 if TYPE_CHECKING:
     from racer.track import Track

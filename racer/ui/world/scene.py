@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from racer.car.score import rank
-from racer.ui.render import CarsView, DebugView, TrackDrawing
+from racer.ui.world.render import CarsView, DebugView, TrackDrawing
 from racer.world import World
 
 GHOST_ALIVE = np.array([False])

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pyglet
 from pyglet import shapes
 
-from racer.ui.hud import TEXT
-from racer.ui.render import CAR_COLOURS, HIGHLIGHT
+from racer.ui.panels.hud import TEXT
+from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT
 
 FONT_SIZE = 10.0
 """Points at scale 1 (a 1280 x 720 window)."""

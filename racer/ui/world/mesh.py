@@ -1,7 +1,7 @@
 """GL plumbing and triangle geometry for drawing in world px (x right, y up).
 
 The one job of this module: turn plain numpy triangles into something pyglet draws. It
-knows nothing of tracks or cars (the views in :mod:`racer.ui.render` do):
+knows nothing of tracks or cars (the views in :mod:`racer.ui.world.render` do):
 
 - :func:`flat_shader` and :class:`MeshGroup`: a small flat-colour shader of our own (the
   camera's ``window.view`` maps world px onto the screen) and the group that binds it;
