@@ -97,6 +97,51 @@ def test_closing_the_window_saves_the_runs_it_kept(tmp_path):
     assert len(saved) == 1
 
 
+def test_every_run_saves_into_a_directory_of_its_own(tmp_path, monkeypatch):
+    """EA kept and saved (its directory A), then TD3, then EA again with another
+    population, the window closed: three directories, each with its own run's files. The
+    clock is held still, as when runs are named in the same second."""
+    import time
+
+    from racer.config import load_config
+
+    monkeypatch.setattr(time, "strftime", lambda *args: "20250101-000000")
+    runs = tmp_path / "runs"
+    window = make_app(tmp_path, brain="ea")
+    at_max(window)
+    while not len(window.session.history):
+        window.run_frames(frames=10)
+    generations = len(window.session.history)
+    press(window, key.ESCAPE)  # EA kept, saved in A
+    first = window.run_dir
+    assert (first / "model.npz").is_file()
+    number = {k.name: i for i, k in enumerate(registry.BRAINS)}
+    press(window, key._1 + number["td3"])
+    assert window.kind.name == "td3" and window.run_dir is None  # not A: its own, later
+    window.run_frames(frames=20)
+    press(window, key.ESCAPE)  # TD3 kept and saved
+    for _ in range(number["td3"] - number["ea"]):  # up to the EA card, its settings
+        press(window, key.UP)
+    press(window, key.TAB)  # population: 40 -> 50 networks
+    press(window, key.RIGHT)
+    press(window, key.ENTER)
+    assert window.session.brain.n_cars == 50 and window.run_dir is None
+    at_max(window)
+    while not len(window.session.history):
+        window.run_frames(frames=10)
+    window.dispatch_event("on_close")
+    window.dispatch_events()
+    saved = {p: load_config(p / "config.toml") for p in runs.iterdir()}
+    assert len(saved) == 3
+    assert [(c.run.brain, c.evolution.population) for p, c in sorted(saved.items())
+            if c.run.brain == "ea"] == [("ea", 40), ("ea", 50)]
+    assert saved[first].evolution.population == 40  # A still holds the first EA run's
+    assert (first / "history.csv").read_text().count("\n") == 1 + generations
+    td3 = next(p for p, c in saved.items() if c.run.brain == "td3")
+    assert (td3 / "model.pt").is_file() and not (td3 / "model.npz").exists()
+    assert not (first / "model.pt").exists()
+
+
 def test_r_races_the_same_track_again_and_t_a_new_one(tmp_path):
     window = make_app(tmp_path, brain="pursuit")
     window.run_frames(frames=30)

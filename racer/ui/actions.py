@@ -5,7 +5,6 @@ App's session, camera, overlay and messages."""
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import pyglet
@@ -18,6 +17,7 @@ from racer.ui.keys import help_text
 from racer.ui.pace import SPEEDS
 from racer.ui.pages.editor import Editor
 from racer.ui.panels.minimap import fit_track
+from racer.ui.runs import new_run_dir, save_run
 
 MAX_SEED_DIGITS = 10
 COUNTDOWN = 3.0
@@ -207,7 +207,7 @@ class RaceActions:
         if not brain.can_save:
             self.say(f"nothing to save yet: no {self.kind.unit} has finished")
             return None
-        model = RunDir.snapshot(self._run_path(), self.run_config, self.session.history, brain)
+        model = save_run(self._run_path(), self.run_config, self.session)
         self.say(f"saved {model}")
         return model
 
@@ -226,10 +226,9 @@ class RaceActions:
         self.say(f"wrote {figure}")
 
     def _run_path(self) -> Path:
-        """This session's run directory in runs/, named when first needed."""
+        """This session's run directory in runs/, made when first needed (a new one)."""
         if self.run_dir is None:
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            self.run_dir = self.options.runs / f"window-{self.kind.name}-{stamp}"
+            self.run_dir = new_run_dir(self.options.runs, self.kind.name)
         return self.run_dir
 
 

@@ -42,6 +42,7 @@ from racer.ui.pages.picker import Menu, Pick
 from racer.ui.panels.hud import race_status
 from racer.ui.panels.overlay import Overlay, ui_scale
 from racer.ui.panels.race_panels import RacePanels
+from racer.ui.runs import new_run_dir, save_run
 from racer.ui.world.camera import Camera
 from racer.ui.world.render import ASSETS, load_image
 from racer.ui.world.scene import RaceScene
@@ -204,10 +205,10 @@ class App(RaceActions, pyglet.window.Window):
         """Save every run that learns, the current one and those kept, then close."""
         if self.page == "race":
             self.back_to_menu()
-        for kept in self.kept.values():
+        for kept in self.kept.values():  # each into its own directory, none another's
             if kept.session.brain.can_save and kept.run_dir is None:
-                self.kind, self.session, self.run_config = kept.kind, kept.session, kept.run_config
-                self.save()
+                kept.run_dir = new_run_dir(self.options.runs, kept.kind.name)
+                save_run(kept.run_dir, kept.run_config, kept.session)
         super().on_close()
 
     # ------------------------------------------------------------------ the loop
