@@ -4,10 +4,13 @@ their targets and optimizers, the replay memory, and the update.
 The update (``TD3.update``) follows the paper's Algorithm 1 line by line:
 - target policy smoothing: a' = clip(mu'(s') + clip(N(0, sigma), -c, c), -1, 1);
 - clipped double-Q target: y = r + gamma * (1 - done) * min(Q1'(s', a'), Q2'(s', a'));
-- both critics regress on y (weighted by the importance weights of prioritized replay);
+- both critics regress on y (weighted by the importance weights of prioritized replay, whose
+  new priorities come from Q1's TD error alone: see the line that writes them);
 - every d critic updates: the actor ascends Q1(s, mu(s)) and the targets follow, softly
   (tau) or by a hard copy.
 DDPG is the same machinery with one critic, no smoothing and d = 1.
+tests/test_td3_reference.py holds the whole update to a short torch reference of it
+(tests/td3_torch_reference.py, CleanRL's td3_continuous_action.py with these additions).
 
 The networks are numpy (``racer.agents.backprop``: why there). ``state_dict`` speaks
 torch's layout, so that a saved model.pt is the torch actor that eval, play and a user's own
@@ -104,13 +107,19 @@ class TD3:
         for critic, grad in zip(self.critics.nets, self._critic_grad_layers, strict=True):
             q, inputs = critic.forward_keep(x)
             error = q - target
-            first_error = error if first_error is None else first_error
+            first_error = error if first_error is None else first_error  # Q1's: priorities
             d = scale * error
             loss += float(np.dot(d[:, 0], error[:, 0])) / 2.0
             critic.backward(inputs, d, grad)
         self.critic_adam.step(self._critic_grad)
         self.critic_updates += 1
         if c.prioritized:
+            # Q1's TD error alone, before the step, makes the priorities: Q1 is the critic the
+            # actor ascends (_actor_step) and DDPG's only one, so one rule serves both. Our
+            # choice, not the paper's (TD3 has no prioritized replay): the PER + TD3 baseline
+            # of Fujimoto, Meger and Precup 2020 (sfujim/LAP-PAL, continuous/PER_TD3.py)
+            # takes max(|delta1|, |delta2|). Which learns better here is unmeasured;
+            # tests/test_td3_reference.py holds this rule.
             self.memory.update_priorities(b.indices, np.abs(first_error[:, 0]))
         if self.critic_updates % c.policy_delay == 0:
             self._actor_step(b.obs)
