@@ -33,10 +33,10 @@ def press(window: App, symbol: int) -> None:
 
 
 def at_max(window: App, until) -> None:
-    window.speed_index, window.training_view = len(SPEEDS) - 1, True
+    window.race.speed_index, window.race.training_view = len(SPEEDS) - 1, True
     while not until():
         window.run_frames(frames=10)
-    window.speed_index, window.training_view = SPEEDS.index(1), False
+    window.race.speed_index, window.race.training_view = SPEEDS.index(1), False
 
 
 def evolution(runs: Path) -> Path:
@@ -44,7 +44,7 @@ def evolution(runs: Path) -> Path:
     window = App(AppOptions(runs=runs), visible=False)
     window.screenshot(DOCS / "picker.png")
     press(window, key._1)  # Evolution
-    at_max(window, lambda: len(window.session.history) >= 12)  # some learning first
+    at_max(window, lambda: len(window.race.session.history) >= 12)  # some learning first
     press(window, key.L)  # rank labels
     window.run_frames(frames=700)
     window.screenshot(DOCS / "race.png")
@@ -54,10 +54,10 @@ def evolution(runs: Path) -> Path:
     press(window, key.D)
     press(window, key.V)
     window.run_frames(frames=30)
-    window.panels.network.catch_up()
+    window.race.panels.network.catch_up()
     window.screenshot(DOCS / "network.png")
     press(window, key.S)
-    run = window.run_dir
+    run = window.race.run_dir
     window.close()
     return run
 
@@ -67,7 +67,7 @@ def finish(runs: Path, model: Path) -> None:
     window = App(AppOptions(runs=runs, brain=race, race=RaceSetup((str(model),), True, False,
                                                                    2)), visible=False)
     window.run_frames(frames=200)  # the countdown
-    at_max(window, lambda: window.waiting == "finished")
+    at_max(window, lambda: window.race.waiting == "finished")
     window.screenshot(DOCS / "finish.png")
     window.close()
 

@@ -26,8 +26,8 @@ def main() -> None:
         for network in (False, True):
             window = App(AppOptions(runs=Path("/tmp/racer-fps-runs"), brain=brain),
                          visible=False)
-            window.debug = True
-            window.panels.show_network = network
+            window.race.debug = True
+            window.race.panels.show_network = network
             measured = window.run_frames(ticks=args.ticks)
             result[f"{brain}{'_network' if network else ''}_fps"] = measured["frames_per_s"]
             window.close()

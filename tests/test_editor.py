@@ -1,5 +1,5 @@
 """The track editor page (racer/ui/pages/editor.py) in pyglet's headless mode: real mouse and
-key events queued on a hidden window whose handlers call the Editor, as the App's will."""
+key events queued on a hidden window whose handlers call the Editor, as EditorPage's do."""
 
 import pyglet
 
@@ -42,16 +42,16 @@ class EditorWindow(pyglet.window.Window):
             self.actions.append(action)
 
     def on_key_press(self, symbol, modifiers):
-        self._record(self.editor.on_key_press(symbol, modifiers))
+        self._record(self.editor.key(symbol, modifiers))
 
     def on_mouse_press(self, x, y, button, modifiers):
-        self._record(self.editor.on_mouse_press(x, y, button, modifiers))
+        self._record(self.editor.press(x, y, button, modifiers))
 
     def on_mouse_drag(self, x, y, dx, dy, buttons, modifiers):
-        self.editor.on_mouse_drag(x, y, buttons)
+        self.editor.drag(x, y, buttons)
 
     def on_mouse_release(self, x, y, button, modifiers):
-        self.editor.on_mouse_release(x, y)
+        self.editor.release()
 
 
 @pytest.fixture

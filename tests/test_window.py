@@ -30,14 +30,14 @@ def press(window: App, symbol: int) -> None:
 
 
 def at_max(window: App) -> None:
-    window.training_view = True  # no track drawing: the races go faster
-    window.speed_index = len(SPEEDS) - 1
+    window.race.training_view = True  # no track drawing: the races go faster
+    window.race.speed_index = len(SPEEDS) - 1
 
 
 def races(window: App, n: int) -> list[dict]:
-    while len(window.session.races) < n:
+    while len(window.race.session.races) < n:
         window.run_frames(frames=10)
-    return window.session.races
+    return window.race.session.races
 
 
 def trained_run(tmp_path):
@@ -51,8 +51,8 @@ def test_the_pursuit_driver_drives_every_race_not_only_the_first(tmp_path):
     at_max(window)
     first, *later = races(window, 3)[:3]
     assert first["max"] >= 20
-    assert all(r["max"] > first["max"] / 2 for r in later), window.session.races
-    assert len({r["track_seed"] for r in window.session.races[:3]}) == 3  # three tracks
+    assert all(r["max"] > first["max"] / 2 for r in later), window.race.session.races
+    assert len({r["track_seed"] for r in window.race.session.races[:3]}) == 3  # three tracks
     window.close()
 
 
@@ -64,32 +64,33 @@ def test_every_brain_races_on_after_its_first_race(tmp_path, brain):
     at_max(window)
     done = races(window, 2)
     assert done[1]["track_seed"] != done[0]["track_seed"]
-    assert window.session.world.tick < window.session.world.max_ticks
+    assert window.race.session.world.tick < window.race.session.world.max_ticks
     window.close()
 
 
 def test_esc_keeps_a_training_run_saves_it_and_picking_it_again_resumes(tmp_path):
     window = make_app(tmp_path, brain="ea")
     at_max(window)
-    while len(window.session.history) < 2:
+    while len(window.race.session.history) < 2:
         window.run_frames(frames=10)
-    session, generations = window.session, len(window.session.history)
+    session, generations = window.race.session, len(window.race.session.history)
     press(window, key.ESCAPE)
-    assert window.page == "menu" and "ea" in window.kept
-    assert (window.run_dir / "model.npz").is_file()  # saved on the way out
-    assert (window.run_dir / "history.csv").read_text().count("\n") == 1 + generations
-    assert "pick it again to resume" in window.menu.message
+    assert window.page.name == "picker" and "ea" in window.kept
+    saved = window.kept["ea"].run_dir
+    assert (saved / "model.npz").is_file()  # saved on the way out
+    assert (saved / "history.csv").read_text().count("\n") == 1 + generations
+    assert "pick it again to resume" in window.picker.message
     number = [k.name for k in registry.BRAINS].index("ea")
     press(window, key._1 + number)
-    assert window.page == "race" and window.session is session
-    assert len(window.session.history) == generations and "resumed" in window.message
+    assert window.page.name == "race" and window.race.session is session
+    assert len(window.race.session.history) == generations and "resumed" in window.race.message
     window.close()
 
 
 def test_closing_the_window_saves_the_runs_it_kept(tmp_path):
     window = make_app(tmp_path, brain="ea")
     at_max(window)
-    while not len(window.session.history):
+    while not len(window.race.session.history):
         window.run_frames(frames=10)
     window.dispatch_event("on_close")
     window.dispatch_events()
@@ -109,15 +110,15 @@ def test_every_run_saves_into_a_directory_of_its_own(tmp_path, monkeypatch):
     runs = tmp_path / "runs"
     window = make_app(tmp_path, brain="ea")
     at_max(window)
-    while not len(window.session.history):
+    while not len(window.race.session.history):
         window.run_frames(frames=10)
-    generations = len(window.session.history)
+    generations = len(window.race.session.history)
     press(window, key.ESCAPE)  # EA kept, saved in A
-    first = window.run_dir
+    first = window.kept["ea"].run_dir
     assert (first / "model.npz").is_file()
     number = {k.name: i for i, k in enumerate(registry.BRAINS)}
     press(window, key._1 + number["td3"])
-    assert window.kind.name == "td3" and window.run_dir is None  # not A: its own, later
+    assert window.race.kind.name == "td3" and window.race.run_dir is None  # not A
     window.run_frames(frames=20)
     press(window, key.ESCAPE)  # TD3 kept and saved
     for _ in range(number["td3"] - number["ea"]):  # up to the EA card, its settings
@@ -125,9 +126,9 @@ def test_every_run_saves_into_a_directory_of_its_own(tmp_path, monkeypatch):
     press(window, key.TAB)  # population: 40 -> 50 networks
     press(window, key.RIGHT)
     press(window, key.ENTER)
-    assert window.session.brain.n_cars == 50 and window.run_dir is None
+    assert window.race.session.brain.n_cars == 50 and window.race.run_dir is None
     at_max(window)
-    while not len(window.session.history):
+    while not len(window.race.session.history):
         window.run_frames(frames=10)
     window.dispatch_event("on_close")
     window.dispatch_events()
@@ -145,12 +146,12 @@ def test_every_run_saves_into_a_directory_of_its_own(tmp_path, monkeypatch):
 def test_r_races_the_same_track_again_and_t_a_new_one(tmp_path):
     window = make_app(tmp_path, brain="pursuit")
     window.run_frames(frames=30)
-    track = window.session.world.track
+    track = window.race.session.world.track
     press(window, key.R)
-    assert window.session.world.track is track and window.session.world.tick == 0
-    assert "the same track again" in window.message
+    assert window.race.session.world.track is track and window.race.session.world.tick == 0
+    assert "the same track again" in window.race.message
     press(window, key.T)
-    assert window.session.world.track.seed != track.seed
+    assert window.race.session.world.track.seed != track.seed
     window.close()
 
 
@@ -160,32 +161,32 @@ def test_g_then_a_seed_and_enter_races_that_track_and_the_hud_shows_it(tmp_path)
     press(window, key.G)
     for digit in "1234":
         press(window, key._0 + int(digit))
-    assert "1234_" in window.message
+    assert "1234_" in window.race.message
     press(window, key.ENTER)
-    assert window.typing is None and window.session.world.track.seed == 1234
-    assert "track seed 1234" in window.status_lines()
+    assert window.race.typing is None and window.race.session.world.track.seed == 1234
+    assert "track seed 1234" in window.race.status_lines()
     press(window, key.G)
     press(window, key._5)
     press(window, key.ESCAPE)  # cancels; the race stays
-    assert window.page == "race" and window.session.world.track.seed == 1234
+    assert window.page.name == "race" and window.race.session.world.track.seed == 1234
     window.close()
 
 
 def test_drive_yourself_says_a_crash_and_waits_for_a_key(tmp_path):
     window = make_app(tmp_path, brain="human")
-    window.speed_index = SPEEDS.index(4)
+    window.race.speed_index = SPEEDS.index(4)
     window.dispatch_event("on_key_press", key.UP, 0)
     window.dispatch_event("on_key_press", key.LEFT, 0)
-    while not window.waiting:
+    while not window.race.waiting:
         window.run_frames(frames=10)
-        assert window.session.world.tick < 1200
-    assert window.waiting == "crashed" and "crashed after" in window.message
-    ticks = window.ticks_run
+        assert window.race.session.world.tick < 1200
+    assert window.race.waiting == "crashed" and "crashed after" in window.race.message
+    ticks = window.race.ticks_run
     window.run_frames(frames=20)
-    assert window.ticks_run == ticks and not window.session.world.alive[0]  # it waits
+    assert window.race.ticks_run == ticks and not window.race.session.world.alive[0]  # it waits
     press(window, key.SPACE)
     window.run_frames(frames=5)
-    assert not window.waiting and window.session.world.alive[0]  # the next race is on
+    assert not window.race.waiting and window.race.session.world.alive[0]  # the next race is on
     window.close()
 
 
@@ -193,14 +194,15 @@ def test_a_car_selected_while_paused_brings_the_camera(tmp_path):
     window = make_app(tmp_path, brain="ea")
     window.run_frames(frames=90)
     press(window, key.P)
-    world = window.session.world
-    target = int(np.argmax(np.hypot(world.x - window.camera.x, world.y - window.camera.y)))
-    for _ in range((target - window.selected) % world.n_cars):
+    world = window.race.session.world
+    camera = window.race.camera
+    target = int(np.argmax(np.hypot(world.x - camera.x, world.y - camera.y)))
+    for _ in range((target - window.race.selected) % world.n_cars):
         press(window, key.RIGHT)
-    assert window.selected == target
-    before = np.hypot(world.x[target] - window.camera.x, world.y[target] - window.camera.y)
+    assert window.race.selected == target
+    before = np.hypot(world.x[target] - camera.x, world.y[target] - camera.y)
     window.run_frames(frames=60)
-    after = np.hypot(world.x[target] - window.camera.x, world.y[target] - window.camera.y)
+    after = np.hypot(world.x[target] - camera.x, world.y[target] - camera.y)
     assert before > 50 and after < before / 10
     window.close()
 
@@ -230,27 +232,28 @@ def test_the_training_view_says_what_it_is_and_how_to_leave(tmp_path):
     window = make_app(tmp_path, brain="ea")
     press(window, key.N)
     window.run_frames(frames=2)
-    assert "TRAINING VIEW" in window.hud.text and "N shows it again" in window.hud.text
+    hud = window.race.panels.hud
+    assert "TRAINING VIEW" in hud.text and "N shows it again" in hud.text
     window.close()
 
 
 def test_the_hud_says_checkpoints_in_words_and_marks_a_crashed_car(tmp_path):
     window = make_app(tmp_path, brain="ea")
     window.run_frames(frames=3)
-    assert any("1 checkpoint on this track" in line for line in window.status_lines())
-    while window.session.world.alive.all():
+    assert any("1 checkpoint on this track" in line for line in window.race.status_lines())
+    while window.race.session.world.alive.all():
         window.run_frames(frames=5)
     press(window, key.P)
-    window.selected = int(np.flatnonzero(~window.session.world.alive)[0])
-    window.follow_leader = False
-    assert any("CRASHED" in line for line in window.status_lines())
+    window.race.selected = int(np.flatnonzero(~window.race.session.world.alive)[0])
+    window.race.follow_leader = False
+    assert any("CRASHED" in line for line in window.race.status_lines())
     window.close()
 
 
 def chart_after_a_generation(tmp_path, width: int, height: int):
     window = make_app(tmp_path, brain="ea", width=width, height=height)
     at_max(window)
-    while not len(window.session.history):
+    while not len(window.race.session.history):
         window.run_frames(frames=10)
     window.run_frames(frames=1)
     return window
@@ -258,9 +261,10 @@ def chart_after_a_generation(tmp_path, width: int, height: int):
 
 def test_the_chart_has_numbers_after_one_generation(tmp_path):
     window = chart_after_a_generation(tmp_path, 1280, 720)
-    done = len(window.session.history)
-    assert [t.text for t in window.chart.x_ticks] == [str(i) for i in range(1, done + 1)]
-    assert len(window.chart.y_ticks) >= 2 and any("max" in t.text for t in window.chart.legend)
+    done = len(window.race.session.history)
+    chart = window.race.panels.chart
+    assert [t.text for t in chart.x_ticks] == [str(i) for i in range(1, done + 1)]
+    assert len(chart.y_ticks) >= 2 and any("max" in t.text for t in chart.legend)
     window.close()
 
 
@@ -269,18 +273,18 @@ def test_the_chart_is_laid_out_from_the_window_size_each_frame(tmp_path):
     big = chart_after_a_generation(tmp_path, 1280, 720)
     small = chart_after_a_generation(tmp_path, 800, 600)
     for window in (big, small):
-        right = window.chart.x_axis.x2
+        right = window.race.panels.chart.x_axis.x2
         assert window.width * 0.6 < right < window.width
-    assert small.chart.x_axis.x2 < big.chart.x_axis.x2
+    assert small.race.panels.chart.x_axis.x2 < big.race.panels.chart.x_axis.x2
     big.close()
     small.close()
 
 
 def test_the_speed_line_shows_the_real_time_factor_beside_the_one_asked(tmp_path):
     window = make_app(tmp_path, brain="ea")
-    window.speed_index = SPEEDS.index(16)
+    window.race.speed_index = SPEEDS.index(16)
     window.run_frames(frames=70)
-    line = next(line for line in window.status_lines() if line.startswith("speed"))
+    line = next(line for line in window.race.status_lines() if line.startswith("speed"))
     assert line.startswith("speed 16x (real ") and "fps" in line
     window.close()
 
@@ -288,8 +292,8 @@ def test_the_speed_line_shows_the_real_time_factor_beside_the_one_asked(tmp_path
 def test_the_leaderboard_ranks_the_cars_with_the_leader_first(tmp_path):
     window = make_app(tmp_path, brain="ea", width=1280, height=720)
     window.run_frames(frames=200)
-    rows = window._standings()
-    assert rows[0]["rank"] == 1 and rows[0]["car"] == window.session.world.leader
+    rows = window.race.standings()
+    assert rows[0]["rank"] == 1 and rows[0]["car"] == window.race.session.world.leader
     assert [r["rank"] for r in rows[:8]] == list(range(1, 9))
     window.close()
 
@@ -308,16 +312,16 @@ def test_settings_chosen_in_the_picker_build_the_run_and_go_into_its_config(tmp_
 
     window = make_app(tmp_path, width=1280, height=720)
     window.draw(1 / 60)
-    assert window.menu.kinds[window.menu.selected].name == "ea"
+    assert window.picker.kinds[window.picker.selected].name == "ea"
     press(window, key.TAB)  # into the settings panel; the first row: population
     press(window, key.RIGHT)  # one step up: 40 -> 50 networks
     press(window, key.ENTER)
-    assert window.page == "race" and window.session.brain.n_cars == 50
+    assert window.page.name == "race" and window.race.session.brain.n_cars == 50
     at_max(window)
-    while not len(window.session.history):
+    while not len(window.race.session.history):
         window.run_frames(frames=10)
     press(window, key.S)
-    assert load_config(window.run_dir / "config.toml").evolution.population == 50
+    assert load_config(window.race.run_dir / "config.toml").evolution.population == 50
     window.close()
 
 
@@ -327,14 +331,14 @@ def test_watch_lists_the_runs_found_and_names_the_model_it_drives(tmp_path):
     assert main(["train", "--generations", "1", "--out", str(newer), "--quiet"]) == 0
     window = make_app(tmp_path, width=1280, height=720)
     number = [k.name for k in registry.BRAINS].index("watch")
-    window.menu.selected = number
-    window.menu.refresh_runs()
-    assert [r.path for r in window.menu.runs] == [newer, older]  # newest first
+    window.picker.selected = number
+    window.picker.refresh_runs()
+    assert [r.path for r in window.picker.runs] == [newer, older]  # newest first
     press(window, key.TAB)
     press(window, key.DOWN)  # the older run
     press(window, key.ENTER)
-    assert window.page == "race" and window.model.parent == older
-    assert f"model {window.model}" in window.status_lines()
+    assert window.page.name == "race" and window.race.model.parent == older
+    assert f"model {window.race.model}" in window.race.status_lines()
     window.close()
 
 
@@ -343,7 +347,7 @@ def test_the_hud_text_grows_with_the_window(tmp_path):
     for width, height in ((800, 600), (1920, 1080)):
         window = make_app(tmp_path, brain="ea", width=width, height=height)
         window.run_frames(frames=2)
-        sizes.append(window.hud.font_size)
+        sizes.append(window.race.panels.hud.font_size)
         window.close()
     assert sizes[1] > 1.5 * sizes[0]
 
@@ -359,24 +363,24 @@ def race_window(tmp_path, models=(), human=False, laps=1):
 def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_path):
     run = trained_run(tmp_path)
     window = race_window(tmp_path, [run], human=True)
-    assert window.session.brain.names == ["a", "pursuit", "you"]
+    assert window.race.session.brain.names == ["a", "pursuit", "you"]
     assert window.overlay.visible == "countdown" and "3" in window.overlay.text
     window.run_frames(frames=70)
-    assert window.ticks_run == 0 and "2" in window.overlay.text  # no one moves before GO
+    assert window.race.ticks_run == 0 and "2" in window.overlay.text  # no one moves before GO
     window.run_frames(frames=120)
-    assert window.ticks_run > 0 and window.overlay.visible == ""
-    names = {r["name"] for r in window._standings()}
+    assert window.race.ticks_run > 0 and window.overlay.visible == ""
+    names = {r["name"] for r in window.race.standings()}
     assert names == {"a", "pursuit", "you"}
-    window.speed_index = len(SPEEDS) - 1
-    while not window.waiting:
+    window.race.speed_index = len(SPEEDS) - 1
+    while not window.race.waiting:
         window.run_frames(frames=10)
-    assert window.waiting == "finished" and window.overlay.visible == "results"
+    assert window.race.waiting == "finished" and window.overlay.visible == "results"
     assert "Race over" in window.overlay.text and "pursuit" in window.overlay.text
     lines = window.overlay.text.splitlines()
     assert lines[3].split()[:2] == ["1", "pursuit"]  # it lapped first
-    track = window.session.world.track
+    track = window.race.session.world.track
     press(window, key.R)  # again on this track, after a countdown
-    assert window.session.world.track is track and window.overlay.visible == "countdown"
+    assert window.race.session.world.track is track and window.overlay.visible == "countdown"
     window.close()
 
 
@@ -391,13 +395,13 @@ def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
     from racer.race.ghost import Ghost
 
     window = make_app(tmp_path, brain="human")
-    track = window.session.world.track
+    track = window.race.session.world.track
     poses = np.column_stack([np.linspace(track.spawn[0], track.spawn[0] + 300, 50),
                              np.full(50, track.spawn[1]), np.zeros(50)])
     Ghost(poses, 50 / 40).save(track)
     press(window, key.R)  # the same track again: the ghost is there now
     window.run_frames(frames=30)  # 20 ticks
-    sprite = window.scene.ghost_view.sprites[0]
+    sprite = window.race.scene.ghost_view.sprites[0]
     assert (sprite.x, sprite.y) == pytest.approx(tuple(poses[19, :2]))
     assert sprite.opacity < 255 or sprite.color[3] < 255  # translucent
     window.close()
@@ -406,23 +410,23 @@ def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
 def test_the_minimap_keys_and_a_click_on_it_move_the_camera(tmp_path):
     window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
     window.run_frames(frames=5)
-    minimap = window.panels.minimap
-    assert window.panels.show_minimap and minimap.builds == 1
-    track = window.session.world.track
+    minimap = window.race.panels.minimap
+    assert window.race.panels.show_minimap and minimap.builds == 1
+    track = window.race.session.world.track
     far = track.checkpoints[len(track.checkpoints) // 2]  # across the track from the start
     x, y = minimap.map_points(np.array([far[0]]), np.array([far[1]]))[0]
     window.dispatch_event("on_mouse_press", x, y, 1, 0)
     window.dispatch_events()
-    assert window.camera.free
-    assert (window.camera.x, window.camera.y) == pytest.approx(tuple(far), abs=40)
+    assert window.race.camera.free
+    assert (window.race.camera.x, window.race.camera.y) == pytest.approx(tuple(far), abs=40)
     press(window, key.HOME)  # the whole track on screen
     left, bottom, right, top = track.bounds
     for px, py in ((left, bottom), (right, top)):
-        sx = (px - window.camera.x) * window.camera.zoom + window.width / 2
-        sy = (py - window.camera.y) * window.camera.zoom + window.height / 2
+        sx = (px - window.race.camera.x) * window.race.camera.zoom + window.width / 2
+        sy = (py - window.race.camera.y) * window.race.camera.zoom + window.height / 2
         assert 0 <= sx <= window.width and 0 <= sy <= window.height
     press(window, key.M)
-    assert not window.panels.show_minimap
+    assert not window.race.panels.show_minimap
     window.close()
 
 
@@ -430,31 +434,31 @@ def editing_a_race_s_track(tmp_path):
     """The pursuit driver's race, then E: the editor on its track; (window, track)."""
     window = make_app(tmp_path, brain="pursuit", width=1280, height=720)
     window.run_frames(frames=3)
-    track = window.session.world.track
+    track = window.race.session.world.track
     press(window, key.E)
     return window, track
 
 
 def test_e_opens_the_track_in_the_editor_and_race_this_races_it(tmp_path):
     window, track = editing_a_race_s_track(tmp_path)
-    assert window.page == "editor" and window.editor.track is not None
+    assert window.page.name == "editor" and window.editor.track is not None
     assert np.array_equal(window.editor.track.gates, track.gates)
     press(window, key.S)  # saved under runs/../tracks, never over another file
     saved = sorted((tmp_path / "tracks").glob("track-*.json"))
     assert len(saved) == 1 and "saved" in window.editor.message
     press(window, key.R)  # race this
-    assert window.page == "race" and window.record is not None
-    assert np.array_equal(window.session.world.track.gates, track.gates)
+    assert window.page.name == "race" and window.race.record is not None
+    assert np.array_equal(window.race.session.world.track.gates, track.gates)
     window.close()
 
 
 def test_the_picker_opens_an_empty_editor_and_esc_comes_back(tmp_path):
     window = make_app(tmp_path, width=1280, height=720)
     press(window, key.E)
-    assert window.page == "editor" and window.editor.track is None
+    assert window.page.name == "editor" and window.editor.track is None
     window.draw(1 / 60)
     press(window, key.ESCAPE)
-    assert window.page == "menu"
+    assert window.page.name == "picker"
     window.close()
 
 
@@ -468,15 +472,15 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
 
     config = load_config("td3").with_overrides("td3", learning_starts=64, batch_size=64)
     window = make_app(tmp_path, brain="td3", config=config)
-    window.speed_index = SPEEDS.index(16)
-    window.training_view = True
+    window.race.speed_index = SPEEDS.index(16)
+    window.race.training_view = True
     longest, spanned = 0.0, 0
-    while window.session.brain.learner.critic_updates < 3000:
+    while window.race.session.brain.learner.critic_updates < 3000:
         start = time.perf_counter()
         window.update(1 / 60)
         longest = max(longest, time.perf_counter() - start)
-        spanned += window.session.finishing  # a frame ended with updates still owed
-    assert len(window.session.history) >= 2  # episodes ended, their updates owed and done
+        spanned += window.race.session.finishing  # a frame ended with updates still owed
+    assert len(window.race.session.history) >= 2  # episodes ended, their updates owed and done
     assert spanned >= 10  # the owed updates ran over many frames, not in one
     # (all at once, one frame took 456 ms here; a slice at a time, 15 ms, 86 ms on a busy
     # CI machine: the bound leaves room for a loaded machine)
@@ -487,23 +491,23 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
 def test_train_on_this_goes_to_the_picker_and_the_brain_picked_trains_on_the_track(tmp_path):
     window, track = editing_a_race_s_track(tmp_path)
     press(window, key.E)  # train on this: choose who learns
-    assert window.page == "menu" and "edited track" in window.menu.message
+    assert window.page.name == "picker" and "edited track" in window.picker.message
     number = [k.name for k in registry.BRAINS].index("td3")
     press(window, key._1 + number)
-    assert window.page == "race" and window.kind.name == "td3"
-    assert np.array_equal(window.session.world.track.gates, track.gates)
+    assert window.page.name == "race" and window.race.kind.name == "td3"
+    assert np.array_equal(window.race.session.world.track.gates, track.gates)
     window.close()
 
 
 def test_editing_a_track_keeps_a_paused_run_on_its_own_track(tmp_path):
     window = make_app(tmp_path, brain="ea", width=1280, height=720)
     window.run_frames(frames=5)
-    session, track = window.session, window.session.world.track
+    session, track = window.race.session, window.race.session.world.track
     press(window, key.ESCAPE)  # kept, paused
     press(window, key.E)  # the editor (an empty grid): nothing thrown away
     window.editor.open(generate_track(7))
     press(window, key.E)  # train on this: back to the picker
     assert "ea" in window.kept
     press(window, key._1)
-    assert window.session is session and window.session.world.track is track
+    assert window.race.session is session and window.race.session.world.track is track
     window.close()

@@ -1,5 +1,6 @@
-"""Every key of the race screen, bound to the name of the App method it calls: the
-dispatch, the F1 help and the README's key table are all made from KEYMAP."""
+"""Every key of the race page, bound to the name of the RacePage method it calls
+(racer/ui/pages/race.py): the page's dispatch, the F1 help and the docs' key table are
+all made from KEYMAP."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ class Binding:
     keys: tuple[int, ...]
     name: str
     action: str
-    """The name of the App method the key calls."""
+    """The name of the RacePage method the key calls."""
     help: str
 
 

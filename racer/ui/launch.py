@@ -30,16 +30,16 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
         app = App(options, visible=not headless)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
         raise RacerError(f"cannot open a window: {error}; try --headless") from None
-    app.debug = debug
+    app.race.debug = debug
     if headless:
-        result = app.run_frames(ticks=ticks if app.page == "race" else None,
-                                frames=None if app.page == "race" else 1)
+        racing = app.page is app.race
+        result = app.run_frames(ticks=ticks if racing else None, frames=None if racing else 1)
         if screenshot is not None:
             app.screenshot(screenshot)
             result["screenshot"] = screenshot
-        result["brain"] = app.kind.name if app.kind else "picker"
-        if app.page == "menu" and app.menu.message:
-            result["message"] = app.menu.message
+        result["brain"] = app.race.kind.name if app.race.run else "picker"
+        if app.page is app.picker and app.picker.message:
+            result["message"] = app.picker.message
         app.close()
         return result
     pyglet.app.run(1 / 60)  # App.draw runs each frame's ticks, and skips an idle picker
@@ -67,6 +67,6 @@ def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: i
         app = App(options)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
         raise RacerError(f"cannot open a window: {error}; try --headless") from None
-    if app.page != "race":
-        raise RacerError(app.menu.message)
+    if app.page is not app.race:
+        raise RacerError(app.picker.message)
     pyglet.app.run(1 / 60)

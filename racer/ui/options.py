@@ -1,16 +1,12 @@
-"""What the window is started with (racer play's and racer race's options), and what it
-keeps of a run left for the picker."""
+"""What the window is started with: racer play's and racer race's options."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from racer.agents import registry
 from racer.config import Config
-from racer.race.lap_times import LapTimes
 from racer.track import Track
-from racer.training import Session
 
 
 @dataclass
@@ -39,17 +35,3 @@ class RaceSetup:
     pursuit: bool = True
     human: bool = True
     laps: int = 3
-
-
-@dataclass
-class KeptRun:
-    """A race left for the picker, to resume where it was."""
-
-    kind: registry.BrainKind
-    run_config: Config
-    session: Session
-    run_dir: Path | None
-    model: Path | None
-    lap_times: LapTimes
-
-

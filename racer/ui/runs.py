@@ -1,15 +1,79 @@
-"""Where the window saves a run: each run into a run directory of its own, named when it
-first saves, never one that another run holds (two runs named in the same second get
-``window-ea-<time>`` and ``window-ea-<time>-2``)."""
+"""A run the window drives (``WindowRun``): a brain's Session with its config, its lap
+clocks and, once it has saved, a run directory of its own; ``new_run`` builds one from
+what the picker or the command line chose.
+
+Saving is the run's own: ``WindowRun.save`` writes only into the directory that run named
+for itself, made fresh when it first saves (two runs named in the same second get
+``window-ea-<time>`` and ``window-ea-<time>-2``), so no run, kept or current, is ever
+written into another's directory. No pyglet here.
+"""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from racer.agents import registry
 from racer.config import Config
+from racer.race.lap_times import LapTimes
+from racer.race.lineup import lineup
+from racer.race.race import RaceRecord, time_limit
 from racer.training import Session
-from racer.training.rundir import RunDir
+from racer.training.rundir import RunDir, newest_run
+from racer.ui.options import AppOptions, RaceSetup
+
+RACE_MODELS = 3
+"""A race from the picker: the newest saved models it lines up, besides pursuit and you."""
+
+
+@dataclass
+class WindowRun:
+    """One run of a brain in the window, from its start until the window closes (a run
+    that learns is kept for the picker when left, to resume)."""
+
+    kind: registry.BrainKind
+    config: Config
+    """The settings it was built from (the picker's changes applied): its config.toml."""
+    session: Session
+    runs: Path
+    """The folder its run directory goes in (AppOptions.runs)."""
+    lap_times: LapTimes = field(default_factory=LapTimes)
+    model: Path | None = None
+    """The saved model it drives (a brain that watches), shown on screen."""
+    record: RaceRecord | None = None
+    """A race of several drivers: who finished, when (None for other brains)."""
+    run_dir: Path | None = None
+    """Its own run directory, made when it first saves or plots; None before."""
+
+    @property
+    def learning(self) -> bool:
+        """A run that learns and has begun: leaving it keeps it, to resume."""
+        return self.kind.trains and bool(len(self.session.history) or self.session.world.tick)
+
+    @property
+    def can_save(self) -> bool:
+        brain = self.session.brain
+        return brain.model_file is not None and brain.can_save
+
+    def directory(self) -> Path:
+        """Its run directory, made on the first call (a new one, see new_run_dir)."""
+        if self.run_dir is None:
+            self.run_dir = new_run_dir(self.runs, self.kind.name)
+        return self.run_dir
+
+    def save(self) -> Path | None:
+        """Everything its session has so far (config, history, model, state) into its own
+        run directory; the model's path, or None while the brain has no model to write."""
+        if not self.can_save:
+            return None
+        return RunDir.snapshot(self.directory(), self.config, self.session.history,
+                               self.session.brain)
+
+    def plot(self) -> Path:
+        """Its history's figure, history.png in its run directory."""
+        return RunDir(self.directory(), self.config).plot(self.session.history)
 
 
 def new_run_dir(runs: Path, brain: str) -> Path:
@@ -27,10 +91,35 @@ def new_run_dir(runs: Path, brain: str) -> Path:
             n += 1
 
 
-def save_run(path: Path, config: Config, session: Session) -> Path | None:
-    """Everything ``session`` has so far (config, history, model, state) into its own run
-    directory ``path``; the model's path, or None while its brain has no model to write."""
-    brain = session.brain
-    if brain.model_file is None or not brain.can_save:
-        return None
-    return RunDir.snapshot(path, config, session.history, brain)
+def new_run(options: AppOptions, brain: str, read_keys: Callable[[], tuple[float, float]],
+            model: Path | None = None, overrides: dict[str, dict[str, object]] | None = None,
+            saved: Sequence[Path] = ()) -> WindowRun:
+    """A new run of the registry's ``brain`` built from the window's ``options``, with
+    ``overrides`` (the picker's changed settings: {section: {key: value}}). ``read_keys``:
+    the keyboard's (steer, throttle) for a car you drive; ``model``: the run directory to
+    watch (None: --load, else the newest in options.runs); ``saved``: the saved runs,
+    newest first, that a race from the picker lines up. RacerError if it cannot be built
+    (a setting Config.check refuses, no model to watch, a model that does not load)."""
+    kind = registry.kind(brain)
+    config = options.config
+    for section, values in (overrides or {}).items():
+        config = config.with_overrides(section, **values)
+    config = config.with_overrides("run", brain=kind.name)
+    model = model or options.load or newest_run(options.runs)
+    inputs = registry.Inputs(read_keys=read_keys, model=model, final=options.final)
+    setup = None
+    if kind.races:
+        setup = options.race or RaceSetup(tuple(str(p) for p in saved[:RACE_MODELS]))
+        config = config.with_overrides("run", max_ticks=time_limit(setup.laps))
+    config.check()
+    if setup is not None:
+        inputs = replace(inputs, lineup=lineup(setup.models, setup.pursuit,
+                                               read_keys if setup.human else None))
+    shown = registry.model_path(model, options.final) if kind.watches and model else None
+    built = kind.build(config, config.run.seed, inputs)
+    session = Session(built, config.run.seed, track=options.track,
+                      max_ticks=config.run.max_ticks)
+    record = RaceRecord(built.names, setup.laps) if setup is not None else None
+    return WindowRun(kind, config, session, options.runs,
+                     lap_times=record.lap_times if record else LapTimes(), model=shown,
+                     record=record)

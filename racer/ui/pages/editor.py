@@ -1,30 +1,40 @@
 """The track editor page: lay a loop on the 5 x 3 grid of tiles with the mouse, move its
 ports, see the road drawn live with the validation's verdict, then save, race or train.
 
-The model is :class:`racer.track.edit.TrackDraft` (pure Python); this module draws it in
+The model is :class:`racer.track.edit.TrackDraft` (pure Python); ``Editor`` draws it in
 window px (the App sets ``window.view`` to the identity first, as for the picker) and
-turns mouse and keys into edits. World px ``(X, Y)`` of the grid land at window px
-``(gx + X * z, gy + Y * z)``: the grid's 3840 x 2304 px fitted between the title and the
-bottom lines. A valid draft is drawn as the race draws it (render.track_mesh: grass,
-kerbs, asphalt, edge lines, start line), clipped to the grid; an unfinished one as the
-pieces it has so far, on the laid cells. Shapes are rebuilt only when the draft, the
-window size or the message change.
+turns mouse and keys into edits, answering with what the window is to do (save, race,
+train, back); ``EditorPage`` is the Editor as a page of the window, whose event handlers
+do those with the App (tracks are saved under runs/../tracks, never over a file).
+
+World px ``(X, Y)`` of the grid land at window px ``(gx + X * z, gy + Y * z)``: the grid's
+3840 x 2304 px fitted between the title and the bottom lines. A valid draft is drawn as
+the race draws it (render.track_mesh: grass, kerbs, asphalt, edge lines, start line),
+clipped to the grid; an unfinished one as the pieces it has so far, on the laid cells.
+Shapes are rebuilt only when the draft, the window size or the message change.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyglet
+from pyglet.event import EVENT_HANDLED
 from pyglet.window import key, mouse
 
-from racer.errors import TrackError
+from racer.agents import registry
+from racer.errors import RacerError, TrackError
 from racer.track import HALF_WIDTH, TILE, Track
 from racer.track.edit import TrackDraft, port_position
 from racer.track.layouts import COLS, ROWS, Cell
 from racer.ui.world.mesh import Mesh, MeshGroup, discs, flat_shader, quads, ring, segments_as_lines
 from racer.ui.world.render import ASPHALT, EDGE, GRASS, HIGHLIGHT, track_mesh
+
+if TYPE_CHECKING:
+    from racer.ui.app import App
 
 PAGE = (20, 23, 27, 255)
 BACKGROUND = (34, 40, 46, 255)
@@ -50,11 +60,11 @@ BUTTONS = (("save", "Save  S"), ("race", "Race this  R"), ("train", "Train on th
 """The buttons under the grid: (action, caption)."""
 KEYS = {key.S: "save", key.R: "race", key.E: "train", key.Z: "undo", key.BACKSPACE: "undo",
         key.DELETE: "clear", key.ESCAPE: "back"}
-"""Key -> action (Ctrl with S or Z too). The App acts on save, race, train and back."""
+"""Key -> action (Ctrl with S or Z too). The page acts on save, race, train and back."""
 HELP = ("click or drag through cells: lay the loop   click a laid cell: take it out   "
         "click a port: move it   Z undo   S save   R race this   E train on this   Esc back")
 APP_ACTIONS = ("save", "race", "train")
-"""What the App does, and only for a draft that races."""
+"""What the page does with the App, and only for a draft that races."""
 
 
 @dataclass(frozen=True)
@@ -130,16 +140,16 @@ class Editor:
 
     # ------------------------------------------------------------------ input
 
-    def on_key_press(self, symbol: int, modifiers: int = 0) -> str | None:
-        """A key: undo / clear here; "save", "race", "train" (for the App, only when the
+    def key(self, symbol: int, modifiers: int = 0) -> str | None:
+        """A key: undo / clear here; "save", "race", "train" (for the page, only when the
         draft races: else the message says why) and "back" returned. Else None."""
         return self._act(KEYS.get(symbol))
 
-    def on_mouse_press(self, x: float, y: float, button: int = mouse.LEFT,
-                       modifiers: int = 0) -> str | None:
-        """A click: a button (its action returned as on_key_press), a port marker (the
-        chosen one cycles its slot, another slot is chosen), a cell (laid or taken out;
-        right button: taken out). Starts a drag that lays (or takes out) the cells it
+    def press(self, x: float, y: float, button: int = mouse.LEFT,
+              modifiers: int = 0) -> str | None:
+        """A press of the mouse: a button (its action returned as by ``key``), a port
+        marker (the chosen one cycles its slot, another slot is chosen), a cell (laid or
+        taken out; right button: taken out). Starts a drag that lays (or takes out) the cells it
         passes."""
         self._drag, self._drag_cell = None, None
         for action, (x0, y0, x1, y1) in self.buttons():
@@ -160,7 +170,7 @@ class Editor:
             self._drag, self._drag_cell = ("remove" if laid else "add"), cell
         return None
 
-    def on_mouse_drag(self, x: float, y: float, buttons: int = mouse.LEFT) -> None:
+    def drag(self, x: float, y: float, buttons: int = mouse.LEFT) -> None:
         """The pointer moved with a button down: each new cell it enters is laid (or taken
         out, if the press took one out)."""
         cell = self.cell_at(x, y)
@@ -172,7 +182,7 @@ class Editor:
         elif cell in self.draft.cells:
             self.draft.toggle(cell)
 
-    def on_mouse_release(self, x: float = 0.0, y: float = 0.0) -> None:
+    def release(self) -> None:
         self._drag, self._drag_cell = None, None
 
     def _act(self, action: str | None) -> str | None:
@@ -356,6 +366,72 @@ class Editor:
             item.delete()
         self._vertex_lists, self.labels, self.batch, self._drawn = [], [], None, None
 
+
+
+class EditorPage(Editor):
+    """The editor as the window's page: Save writes the draft to a new file in
+    runs/../tracks; Race this races it; Train on this goes to the picker, where every
+    brain started races it; Esc goes back to the picker (the draft stays, for next time)."""
+
+    name, animated = "editor", False
+
+    def __init__(self, app: App, track: Track | None = None) -> None:
+        super().__init__(track)
+        self.app = app
+
+    def update(self, dt: float) -> None:
+        pass
+
+    def on_key_press(self, symbol: int, modifiers: int):
+        if symbol == key.F1:
+            self.app.toggle_help()
+        elif symbol == key.ESCAPE and self.app.overlay.visible:
+            self.app.overlay.hide()
+        else:
+            self._do(self.key(symbol, modifiers))
+        return EVENT_HANDLED
+
+    def on_mouse_press(self, x: float, y: float, button: int, modifiers: int):
+        self._do(self.press(x, y, button, modifiers))
+        return EVENT_HANDLED
+
+    def on_mouse_drag(self, x: float, y: float, dx: float, dy: float, buttons: int,
+                      modifiers: int):
+        self.drag(x, y, buttons)
+        return EVENT_HANDLED
+
+    def on_mouse_release(self, x: float, y: float, button: int, modifiers: int):
+        self.release()
+        return EVENT_HANDLED
+
+    def _do(self, action: str | None) -> None:
+        """What the Editor asked for: save the draft, race it, train on it, or go back."""
+        app = self.app
+        if action == "back":
+            app.show(app.picker)
+        elif action == "save":
+            path = fresh_path(app.options.runs.parent / "tracks", "track", ".json")
+            try:
+                self.save(path)
+            except (RacerError, OSError) as error:
+                self.message = str(error)
+        elif action in ("race", "train"):
+            app.options.track = self.track  # a kept run goes on, on its own track
+            if action == "race":
+                app.start(next(k.name for k in registry.BRAINS if k.races))
+            else:  # the picker, to choose who learns on it (EA, TD3, DDPG)
+                app.show(app.picker)
+                app.picker.message = ("the edited track: every brain started now races it "
+                                      "(a paused run goes on, on its own)")
+
+
+def fresh_path(folder: Path, stem: str, suffix: str) -> Path:
+    """folder/stem-N.suffix with the first N not taken (nothing is overwritten)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    n = 1
+    while (folder / f"{stem}-{n}{suffix}").exists():
+        n += 1
+    return folder / f"{stem}-{n}{suffix}"
 
 def _box(x: float, y: float, w: float, h: float) -> np.ndarray:
     """``(2, 3, 2)`` triangles of the rectangle at (x, y) of w x h px."""

@@ -1,32 +1,39 @@
-"""The picker: the first screen of `racer`. A card for each brain of the registry
+"""The picker page: the first screen of `racer`. A card for each brain of the registry
 (agents/registry.py) on the left; on the right the selected card's panel: its settings
 (pages/settings.py) for a brain that races, or for "Watch a saved model" the runs found in
 runs/, newest first, to choose from.
 
-The Menu owns the picker's input and answers with a ``Pick`` when the user starts one:
-Up/Down and Enter, a number key, or a second click on the selected card (or its panel's
-Start button). Tab (or Right) moves into the panel, where Up/Down choose a row or a run
-and Left/Right (or a click on - / +) change a setting. Esc and F1 are the App's.
+``Menu`` is the cards and the panel: their state, layout and drawing, and the input that
+answers with a ``Pick`` when the user starts one: Up/Down and Enter, a number key, or a
+second click on the selected card (or its panel's Start button). Tab (or Right) moves into
+the panel, where Up/Down choose a row or a run and Left/Right (or a click on - / +) change
+a setting. ``PickerPage`` is the Menu as a page of the window: its event handlers start
+what was picked (App.start), and take the page's own keys: Esc (quits), F1 (the keys'
+help) and E (the track editor).
 
 Layout: laid out for a 1280 x 720 window at scale 1 and drawn at ``scale`` (ui_scale's by
 default), smaller where the window would not hold it, so that it fits from 800 x 600 up.
 """
-
 from __future__ import annotations
 
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pyglet
 from pyglet import shapes
-from pyglet.window import key
+from pyglet.event import EVENT_HANDLED
+from pyglet.window import key, mouse
 
 from racer.agents import registry
 from racer.config import Config
 from racer.training.rundir import RunInfo, list_runs
 from racer.ui.pages.settings import Setting, Settings, settings_for
+
+if TYPE_CHECKING:
+    from racer.ui.app import App
 from racer.ui.panels.overlay import ui_scale
 
 BACKGROUND = (34, 92, 52)
@@ -396,6 +403,44 @@ class Menu:
         self.labels.append((name, label))
         return label
 
+
+
+class PickerPage(Menu):
+    """The picker as the window's page: the Menu of the registry's brains, over the
+    window's config and runs folder, whose picks ``app`` starts."""
+
+    name, animated = "picker", False
+
+    def __init__(self, app: App) -> None:
+        super().__init__(registry.BRAINS, app.options.config, app.options.runs)
+        self.app = app
+
+    def update(self, dt: float) -> None:
+        pass
+
+    def on_key_press(self, symbol: int, modifiers: int):
+        app = self.app
+        if symbol == key.ESCAPE:
+            if app.overlay.visible:
+                app.overlay.hide()
+            else:
+                app.close()
+        elif symbol == key.F1:
+            app.toggle_help()
+        elif symbol == key.E:
+            app.open_editor(None)
+        else:
+            pick = self.key(symbol, modifiers)
+            if pick is not None:
+                app.start(pick)
+        return EVENT_HANDLED
+
+    def on_mouse_press(self, x: float, y: float, button: int, modifiers: int):
+        if button == mouse.LEFT:
+            pick = self.click(x, y)
+            if pick is not None:
+                self.app.start(pick)
+        return EVENT_HANDLED
 
 def _line_height(size: float) -> float:
     """The height of one line of text of font size ``size``."""

@@ -1,0 +1,432 @@
+"""The race page: a brain's run going on in the window, whether it trains (EA, TD3,
+DDPG), watches a saved model, is driven by you or the pursuit driver, or is a race of
+several drivers.
+
+Each frame runs the ticks due at the chosen speed (racer/ui/pace.py) on the run's Session,
+one tick at a time: the page holds no simulation or learning of its own. It draws the
+world through the camera (racer/ui/world/) and the panels over it (racer/ui/panels/).
+Its keys are KEYMAP's (racer/ui/keys.py): each binding names the RacePage method it
+calls, so the table, the F1 help and the docs' key table cannot drift apart. The run
+itself (session, config, lap clocks, run directory) is a WindowRun (racer/ui/runs.py):
+the page drives one at a time, from ``begin`` until ``leave`` hands it back to the App
+(which keeps a run that learns for the picker).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pyglet
+from pyglet.event import EVENT_HANDLED, EVENT_UNHANDLED
+from pyglet.math import Mat4
+from pyglet.window import key, mouse
+
+from racer.agents.registry import BrainKind
+from racer.race.ghost import GhostRecorder
+from racer.race.lap_times import LapTimes
+from racer.race.race import RaceRecord, results_table
+from racer.track import generate_track
+from racer.training import Session
+from racer.ui.keys import KEYMAP
+from racer.ui.pace import SPEEDS, Pacer, speed_text
+from racer.ui.panels.hud import race_status
+from racer.ui.panels.minimap import fit_track
+from racer.ui.panels.race_panels import RacePanels
+from racer.ui.runs import WindowRun
+from racer.ui.world.camera import Camera
+from racer.ui.world.scene import RaceScene
+from racer.ui.world.worldtext import TextClock
+
+if TYPE_CHECKING:
+    from racer.ui.app import App
+
+DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
+"""In "Drive yourself" the arrows drive the car instead: they go on down to the window's
+KeyStateHandler, which the car reads."""
+WAITING_KEYS = {key.ESCAPE, key.F1, key.R}
+"""The keys that keep their KEYMAP meaning while a race waits for a key."""
+MAX_SEED_DIGITS = 10
+COUNTDOWN = 3.0
+"""Seconds of "3, 2, 1" before a race of several drivers starts."""
+
+
+class RacePage:
+    """The page of ``app`` that drives a WindowRun (``run``; None between runs). What the
+    viewer chose (speed, debug view, labels, training view, the panels shown) stays from
+    run to run; the rest starts anew with each run."""
+
+    name, animated = "race", True
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.run: WindowRun | None = None
+        self.panels = RacePanels()
+        self.camera, self.scene, self.pacer = Camera(), RaceScene(), Pacer()
+        speed = app.options.speed
+        self.speed_index = SPEEDS.index(speed) if speed in SPEEDS else 1
+        self.debug = self.labels = self.training_view = False
+        self.paused = False
+        self.follow_leader = True
+        self.selected = 0
+        self.ticks_run = 0
+        """Ticks simulated since the run began here (what P stops)."""
+        self.waiting = ""
+        """Why the race waits for a key ("crashed": Drive yourself after a crash;
+        "finished": the results of a race of several drivers), or ""."""
+        self.typing: str | None = None
+        """The track seed being typed (G), or None."""
+        self.message, self._message_until = "", 0.0
+        self.ghost: GhostRecorder | None = None
+        """Records your laps and replays your best as a ghost (None: you do not drive)."""
+        self.countdown = 0.0
+        self._status: list[str] = []
+        self._status_clock, self._dirty_status = TextClock(), True
+        self._rng = np.random.default_rng(app.options.config.run.seed)
+
+    # ------------------------------------------------------------------ the run
+
+    @property
+    def session(self) -> Session:
+        return self.run.session
+
+    @property
+    def kind(self) -> BrainKind:
+        return self.run.kind
+
+    @property
+    def record(self) -> RaceRecord | None:
+        return self.run.record
+
+    @property
+    def lap_times(self) -> LapTimes:
+        return self.run.lap_times
+
+    @property
+    def run_dir(self) -> Path | None:
+        return self.run.run_dir
+
+    @property
+    def model(self) -> Path | None:
+        return self.run.model
+
+    def begin(self, run: WindowRun) -> None:
+        """Drive ``run``: a new one from its start, a kept one where it was left (in its
+        round, its lap clocks kept)."""
+        self.run = run
+        self.selected, self.follow_leader, self.ticks_run = 0, True, 0
+        self.paused, self.waiting, self.typing = False, "", None
+        self.message, self._message_until = "", 0.0
+        self.countdown, self._dirty_status = 0.0, True
+        car = getattr(run.session.brain, "keyboard_car", 0) if run.kind.keyboard else None
+        self.ghost = GhostRecorder(car) if car is not None else None
+        if not run.session.begun:
+            run.session.begin()
+            self.race_begins()
+        self.pacer.reset()
+        world = run.session.world
+        self.scene.sync(world)
+        self.camera.jump(world.x[0], world.y[0])
+        self.camera.zoom = 0.55
+        self.start_countdown()
+
+    def leave(self) -> WindowRun:
+        """Stop driving the run (its world's drawing freed) and hand it back."""
+        run, self.run = self.run, None
+        self.scene.delete()
+        return run
+
+    # ------------------------------------------------------------------ the loop
+
+    def update(self, dt: float) -> None:
+        """One frame: the ticks due (none while paused or waiting), then the camera."""
+        if self.countdown > 0 and not self.paused:
+            self._count_down(dt)
+        self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
+                         paused=self.paused or bool(self.waiting) or self.countdown > 0)
+        world = self.session.world
+        if self.follow_leader:
+            self.selected = world.leader
+        self.selected %= world.n_cars
+        self.camera.follow(world.x[self.selected], world.y[self.selected], dt)
+
+    def _tick(self) -> None:
+        if self.waiting:
+            return
+        session = self.session
+        if session.finishing:  # the round has ended: the brain's work on it, a slice
+            session.tick()
+            return
+        if not session.begun:
+            session.begin()
+            self.race_begins()
+        races = len(session.races)
+        session.tick()
+        self.ticks_run += 1
+        world = session.world
+        (self.record or self.lap_times).update(world)
+        if self.ghost is not None and self.ghost.update(world):
+            self.say(f"a new best lap: {self.ghost.ghost.lap_s:.2f} s, your ghost now")
+        if self.record is not None and self.record.over(world):
+            self.waiting, self.message = "finished", ""
+            self.app.overlay.show_text("results", "Race over\n\n" + results_table(
+                self.record.results(world)) + "\n\nR: again on this track   any key: a "
+                "new track   Esc: the picker")
+            return
+        if len(session.races) > races and self.kind.keyboard and not world.alive.all():
+            self.waiting = "crashed"
+            self.say(f"crashed after {session.races[-1]['max']} checkpoints: any key for "
+                     "the next race, R for the same track", seconds=3600.0)
+
+    # ------------------------------------------------------------------ drawing
+
+    def draw(self, width: int, height: int, scale: float) -> None:
+        """The world through the camera (unless the training view skips it), then the
+        panels in window px."""
+        world = self.session.world
+        if not self.training_view:
+            self.app.view = self.camera.view(width, height)
+            ghost = self.ghost.pose(world) if self.ghost is not None else None
+            self.scene.draw(world, self.selected, self.labels, self.debug, self.camera.zoom,
+                            ghost)
+            self.app.view = Mat4()
+        if time.perf_counter() > self._message_until:
+            self.message = ""
+        if self._status_clock.due(self._dirty_status):  # words 10 times a second
+            self._status, self._dirty_status = self.status_lines(), False
+        self.panels.draw(self, self._status, width, height, scale)
+
+    def status_lines(self) -> list[str]:
+        speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
+        return race_status(self.kind.title, self.kind.unit, self.session, self.selected,
+                           speed, self.pacer.fps, self.paused, self.debug, self.run_dir,
+                           self.model)
+
+    def standings(self) -> list[dict]:
+        """The leaderboard's rows (RacePanels.standings)."""
+        return self.panels.standings(self)
+
+    def say(self, message: str, seconds: float = 4.0) -> None:
+        """A line at the bottom of the window for ``seconds``."""
+        self.message, self._message_until = message, time.perf_counter() + seconds
+
+    # ------------------------------------------------------------------ input
+
+    def on_key_press(self, symbol: int, modifiers: int):
+        """A seed being typed takes every key; a race that waits, any key (but Esc, F1,
+        R); else KEYMAP's binding. Drive yourself's arrows are left to the KeyStateHandler
+        below."""
+        self._dirty_status = True
+        driving = self.kind.keyboard and symbol in DRIVING_KEYS
+        consumed = EVENT_UNHANDLED if driving else EVENT_HANDLED
+        if self.typing is not None:
+            self.seed_key(symbol)
+            return consumed
+        if self.waiting and symbol not in WAITING_KEYS:
+            if self.waiting == "finished":
+                self.new_track()
+            else:
+                self.waiting, self.message = "", ""  # the next race begins
+            return consumed
+        if driving:
+            return EVENT_UNHANDLED
+        for binding in KEYMAP:
+            if symbol in binding.keys:
+                getattr(self, binding.action)()
+                return EVENT_HANDLED
+        return EVENT_UNHANDLED
+
+    def on_mouse_press(self, x: float, y: float, button: int, modifiers: int):
+        point = self.panels.map_click(x, y) if button == mouse.LEFT else None
+        if point is not None:  # a click on the minimap: the camera goes there
+            self.camera.free = True
+            self.camera.jump(*point)
+        return EVENT_HANDLED
+
+    def on_mouse_drag(self, x: float, y: float, dx: float, dy: float, buttons: int,
+                      modifiers: int):
+        if self.panels.map_click(x - dx, y - dy) is None:
+            self.camera.drag(dx, dy)
+        return EVENT_HANDLED
+
+    def on_mouse_scroll(self, x: float, y: float, scroll_x: float, scroll_y: float):
+        self.camera.zoom_by(1.15 ** scroll_y)
+        return EVENT_HANDLED
+
+    # ------------------------------------------------------------------ KEYMAP: views
+
+    def toggle_help(self) -> None:
+        self.app.toggle_help()
+
+    def toggle_debug(self) -> None:
+        self.debug = not self.debug
+
+    def toggle_pause(self) -> None:
+        self.paused = not self.paused
+
+    def toggle_fullscreen(self) -> None:
+        try:
+            self.app.set_fullscreen(not self.app.fullscreen)
+        except Exception as error:  # no screen to go fullscreen on (headless)
+            self.say(f"fullscreen is not available here ({type(error).__name__})")
+
+    def toggle_free_camera(self) -> None:
+        self.camera.free = not self.camera.free
+        self.say("free camera: drag with the mouse" if self.camera.free else "camera follows")
+
+    def toggle_labels(self) -> None:
+        self.labels = not self.labels
+
+    def toggle_training_view(self) -> None:
+        self.training_view = not self.training_view
+
+    def toggle_network(self) -> None:
+        self.panels.show_network = not self.panels.show_network
+
+    def toggle_minimap(self) -> None:
+        self.panels.show_minimap = not self.panels.show_minimap
+
+    def zoom_in(self) -> None:
+        self.camera.zoom_by(1.25)
+
+    def zoom_out(self) -> None:
+        self.camera.zoom_by(0.8)
+
+    def fit_whole_track(self) -> None:
+        self.camera.free = True
+        self.camera.x, self.camera.y, self.camera.zoom = fit_track(
+            self.session.world.track, self.app.width, self.app.height)
+
+    def slower(self) -> None:
+        self.speed_index = max(0, self.speed_index - 1)
+
+    def faster(self) -> None:
+        self.speed_index = min(len(SPEEDS) - 1, self.speed_index + 1)
+
+    def back(self) -> None:
+        """Esc: hide the overlay shown, else back to the picker (a run that learns kept)."""
+        if self.app.overlay.visible:
+            self.app.overlay.hide()
+        else:
+            self.app.back_to_picker()
+
+    # ------------------------------------------------------------------ KEYMAP: cars
+
+    def previous_car(self) -> None:
+        self.follow_leader = False
+        self.selected = (self.selected - 1) % self.session.world.n_cars
+
+    def next_car(self) -> None:
+        self.follow_leader = False
+        self.selected = (self.selected + 1) % self.session.world.n_cars
+
+    def follow_the_leader(self) -> None:
+        self.follow_leader, self.camera.free = True, False
+        self.selected = self.session.world.leader
+
+    # ------------------------------------------------------------------ KEYMAP: tracks
+
+    def retry_track(self) -> None:
+        track = self.session.world.track
+        self.race_on(track, f"the same track again: {track_name(track)}")
+
+    def new_track(self) -> None:
+        seed = int(self._rng.integers(2**30))
+        self.race_on(generate_track(seed), f"new track: seed {seed}")
+
+    def type_seed(self) -> None:
+        self.typing = ""
+        self.say("type a track seed, then Enter (Esc cancels)", seconds=30.0)
+
+    def seed_key(self, symbol: int) -> None:
+        """A key while a seed is typed: digits, Backspace, Enter, Esc."""
+        if symbol == key.ESCAPE:
+            self.typing = None
+            self.say("no new track")
+        elif symbol == key.BACKSPACE:
+            self.typing = self.typing[:-1]
+        elif symbol in (key.ENTER, key.RETURN, key.NUM_ENTER):
+            text, self.typing = self.typing, None
+            if text:
+                self.race_on(generate_track(int(text)), f"track seed {int(text)}")
+            else:
+                self.say("no new track: no seed typed")
+        elif key._0 <= symbol <= key._9 or key.NUM_0 <= symbol <= key.NUM_9:
+            digit = symbol - (key._0 if symbol <= key._9 else key.NUM_0)
+            if len(self.typing) < MAX_SEED_DIGITS:
+                self.typing += str(digit)
+        if self.typing is not None:
+            self.say(f"track seed: {self.typing}_   (Enter races it, Esc cancels)", 30.0)
+
+    def edit_track(self) -> None:
+        self.app.open_editor(self.session.world.track)
+
+    def race_on(self, track, message: str) -> None:
+        """Start the current round over on ``track``, at once (the views follow)."""
+        self.waiting = ""
+        self.app.overlay.hide()
+        self.session.restart(track)
+        self.session.begin()
+        self.race_begins()
+        self.camera.jump(self.session.world.x[0], self.session.world.y[0])
+        self.start_countdown()
+        self.say(message)
+
+    # ------------------------------------------------------------------ KEYMAP: files
+
+    def save(self) -> Path | None:
+        """S: the run into its own run directory; the model's path, or None (and why)."""
+        brain = self.session.brain
+        if brain.model_file is None:
+            self.say(f"nothing to save: {self.kind.title} has no model")
+            return None
+        if not brain.can_save:
+            self.say(f"nothing to save yet: no {self.kind.unit} has finished")
+            return None
+        model = self.run.save()
+        self.say(f"saved {model}")
+        return model
+
+    def show_history(self) -> None:
+        overlay = self.app.overlay
+        if overlay.visible == "history":
+            overlay.hide()
+            return
+        if not len(self.session.history):
+            self.say(f"no history yet: the first {self.kind.unit} has not finished")
+            return
+        figure = self.run.plot()
+        with open(figure, "rb") as file:
+            overlay.show_image("history", pyglet.image.load(str(figure), file=file))
+        self.say(f"wrote {figure}")
+
+    # ------------------------------------------------------------------ races
+
+    def race_begins(self) -> None:
+        """A round has begun on a world just reset: the lap clocks start."""
+        world = self.session.world
+        (self.record or self.lap_times).start(world)
+        if self.ghost is not None:
+            self.ghost.start(world)
+
+    def start_countdown(self) -> None:
+        """A race of several drivers starts after "3, 2, 1"."""
+        if self.record is not None:
+            self.countdown = COUNTDOWN
+            self._count_down(0.0)
+
+    def _count_down(self, dt: float) -> None:
+        overlay = self.app.overlay
+        self.countdown = max(0.0, self.countdown - dt)
+        if self.countdown > 0:
+            overlay.show_text("countdown", f"  {math.ceil(self.countdown)}  ")
+        elif overlay.visible == "countdown":
+            overlay.hide()
+            self.say("GO!", seconds=1.0)
+
+
+def track_name(track) -> str:
+    return f"seed {track.seed}" if track.seed is not None else track.name
