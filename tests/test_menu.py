@@ -1,4 +1,4 @@
-"""The picker (ui/menu.py), its settings (ui/settings.py), the runs it lists
+"""The picker (ui/pages/picker.py), its settings (ui/pages/settings.py), the runs it lists
 (training/rundir.list_runs) and the help overlay (ui/overlay.py), in pyglet's headless mode:
 layouts that fit every window from 800 x 600 up, keys and clicks that pick, settings that
 stay valid."""

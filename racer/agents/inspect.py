@@ -1,6 +1,6 @@
 """What a brain's network is and does for one car: its weights, every layer's activations
 on that car's observation, its outputs as the car receives them, TD3's critics' value of an
-action, and the EA's lineage. The window's network panel (``racer.ui.network_view``) draws
+action, and the EA's lineage. The window's network panel (``racer.ui.panels.network_view``) draws
 these; nothing here draws, learns or changes a brain.
 
 Every activation is computed as the brain computes it, so a view's outputs are the brain's

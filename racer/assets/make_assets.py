@@ -1,5 +1,5 @@
 """Draw racer's own sprites with numpy and write them as PNG next to this script, where
-racer loads them as package data (racer/ui/render.py).
+racer loads them as package data (racer/ui/world/render.py).
 
 Run ``python racer/assets/make_assets.py``: it writes
 
