@@ -1,4 +1,5 @@
-"""The compiled tick and the numpy reference agree to 1e-9 at every tick of a rollout."""
+"""The compiled tick (car/fast.py) and its numpy reference (car/reference.py) agree to 1e-9
+at every tick of a rollout: as World backends, and as functions over the same arrays."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,7 @@ from conftest import assert_same_tick
 
 from racer.agents.mlp import MLPPopulation
 from racer.agents.pursuit import PursuitController
-from racer.car import fast
+from racer.car import fast, reference
 from racer.car.wallgrid import WallGrid
 from racer.track import generate_track
 from racer.world import EPISODE_TICKS, World
@@ -68,3 +69,69 @@ def test_compiled_and_numpy_grid_builds_are_identical(monkeypatch):
         assert np.array_equal(getattr(compiled, name), getattr(reference, name)), name
     assert (compiled.origin_x, compiled.origin_y, compiled.nx, compiled.ny) == (
         reference.origin_x, reference.origin_y, reference.nx, reference.ny)
+
+
+def test_the_reference_tick_agrees_from_the_compiled_worlds_own_state_at_every_tick():
+    # Each tick, the reference function runs on a copy of the compiled World's arrays
+    # (two tracks, interleaved cars): no drift carries over, every tick is held alone.
+    tracks = [generate_track(2), generate_track(9)]
+    index = np.arange(16) % 2
+    world = World(tracks, 16, track_index=index, backend="numba")
+    raced = world.raced_tracks
+    drivers = [PursuitController(t, corner_margin=1.5) for t in tracks]
+    wobble = np.random.default_rng(3).uniform(0.7, 1.0, (16, 2))
+    for _ in range(EPISODE_TICKS):
+        actions = np.empty((16, 2))
+        for t, driver in enumerate(drivers):
+            cars = np.flatnonzero(index == t)
+            actions[cars] = driver.act(world.x[cars], world.y[cars], world.angle[cars],
+                                       world.speed[cars])
+        actions *= wobble
+        state, alive, score = world._state.copy(), world.alive.copy(), world.score.copy()
+        obs, gained, crashed = world.observe(), np.empty(16, np.int64), np.empty(16, bool)
+        n_alive = reference.tick(state, alive, score, world.params, actions, index,
+                                 world.grids, raced.checkpoint_count, raced.checkpoint_base,
+                                 raced.pack.checkpoints, obs, gained, crashed)
+        result = world.step(actions)
+        np.testing.assert_allclose(state, world._state, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(obs, result.obs, rtol=0, atol=1e-6)
+        assert n_alive == world.n_alive and np.array_equal(alive, world.alive)
+        assert np.array_equal(score, world.score) and np.array_equal(gained, result.gained)
+        assert np.array_equal(crashed, result.crashed)
+    assert world.score.min() > 30 and not world.alive.all()  # far round, some crashed
+
+
+def test_both_ticks_refuse_a_row_that_is_not_finite_and_change_nothing():
+    world = World(generate_track(0), 4, backend="numba")
+    raced = world.raced_tracks
+    actions = np.tile([0.1, 1.0], (4, 1))
+    actions[2, 1] = np.nan
+    before = world._state.copy()
+    out = (world.observe(), np.zeros(4, np.int64), np.zeros(4, bool))
+    p = raced.pack
+    assert fast.tick(world._state, world.alive, world.score, world.params, actions,
+                     world.track_index, p.meta, p.segments, p.cell_start, p.cell_segs,
+                     p.sections, p.quad_start, p.quad_list, world._quads, p.checkpoints,
+                     *out, world._scratch) == -3
+    assert reference.tick(world._state, world.alive, world.score, world.params, actions,
+                          world.track_index, world.grids, raced.checkpoint_count,
+                          raced.checkpoint_base, p.checkpoints, *out) == -3
+    assert np.array_equal(world._state, before) and world.alive.all()
+
+
+def test_the_tracks_ends_agree_with_their_reference():
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        n, t = int(rng.integers(1, 40)), int(rng.integers(1, 9))
+        alive = rng.random(n) < rng.choice([0.0, 0.1, 0.5])
+        index = rng.integers(0, t, n)
+        started = rng.integers(0, 100, t)
+        tick, max_ticks = int(rng.integers(100, 200)), int(rng.integers(1, 150))
+        ends = [np.empty(t, dtype=bool), np.empty(t, dtype=bool)]
+        got = [f(alive, index, started, tick, max_ticks, e)
+               for f, e in zip((fast.track_ends, reference.track_ends), ends, strict=True)]
+        assert got[0] == got[1] and np.array_equal(*ends)
+        own = [not alive[index == k].any() or tick - started[k] >= max_ticks for k in range(t)]
+        assert ends[0].tolist() == own and got[0][0] == sum(own)
+        pending = [started[k] + max_ticks for k in range(t) if not own[k]]
+        assert got[0][1] == (min(pending) if pending else fast.NEVER)

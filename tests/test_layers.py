@@ -1,7 +1,8 @@
 """The package's shape, read from its source with ast (imports inside functions included):
-the layers cli -> bench -> env -> ui -> training -> race -> agents -> world -> track, car
-point one way, nothing imports in a cycle, only racer/ui imports pyglet, no two classes
-share a name, and the brains' names are spelled in one place, the registry."""
+the layers cli -> bench -> env -> ui -> training -> race -> agents -> world ->
+raced_tracks -> track, car point one way, nothing imports in a cycle, only racer/ui imports
+pyglet, no two classes share a name, and the brains' names are spelled in one place, the
+registry."""
 
 from __future__ import annotations
 
@@ -19,15 +20,16 @@ LAYERS = {
     "racer.files": 1, "racer.presets": 1,
     "racer.car": 2,
     "racer.track": 3,
-    "racer.world": 4, "racer.reward": 4,
-    "racer.config": 5,
-    "racer.agents": 6,
-    "racer.race": 7,
-    "racer.training": 8,
-    "racer.ui": 9,
-    "racer.env": 10,
-    "racer.bench": 11,
-    "racer.cli": 12, "racer.__main__": 13,
+    "racer.raced_tracks": 4,
+    "racer.world": 5, "racer.reward": 5,
+    "racer.config": 6,
+    "racer.agents": 7,
+    "racer.race": 8,
+    "racer.training": 9,
+    "racer.ui": 10,
+    "racer.env": 11,
+    "racer.bench": 12,
+    "racer.cli": 13, "racer.__main__": 14,
 }
 """Each module's layer (by its longest listed prefix): a module imports only from its own
 layer or below, and within its own layer only from its own package."""

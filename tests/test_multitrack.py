@@ -1,6 +1,7 @@
 """One World over several tracks: every car drives exactly as it would in a World of its own
 track (cars never interact), the compiled tick and the numpy reference agree to 1e-9 on it,
-and the tracks of some cars can be put back on the start, or swapped, while others race."""
+the tracks of some cars can be put back on the start, or swapped, while others race, and
+each track's race ends on its own ticks and its own cars."""
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from racer.agents.mlp import MLPPopulation
 from racer.agents.pursuit import PursuitController
 from racer.car import fast
 from racer.track import generate_track
-from racer.world import EPISODE_TICKS, World
+from racer.world import EPISODE_TICKS, MultipleTracksError, World
 
 SEEDS = (0, 3, 7)
 """Tracks of different sizes: different checkpoint counts, wall counts and grids."""
@@ -98,7 +99,7 @@ def test_reset_tracks_restarts_only_those_cars_on_their_new_track(backend):
     assert view.track is new and view.n_cars == 2
     assert np.array_equal(view.score, fresh.score)
     assert np.array_equal(view.observe(), fresh.observe())
-    with pytest.raises(AttributeError, match="races 3 tracks"):
+    with pytest.raises(MultipleTracksError, match="races 3 tracks"):
         world.track  # noqa: B018
 
 
@@ -147,10 +148,95 @@ def test_cars_put_on_the_start_read_what_each_reads_alone():
     on = [0, 0, 0, 1, 1, 2, 2, 2, 2, 0, 1, 2]  # runs of cars on one track, and single ones
     world = World([generate_track(s) for s in SEEDS], 12, track_index=on)
     together = world.reset()
-    p = world._pack
+    p = world.raced_tracks.pack
     alone = np.zeros_like(together)
     for i in range(world.n_cars):
         fast.sense_cars(np.array([i]), world._state, world.params, world.track_index, p.meta,
                         p.segments, p.cell_start, p.cell_segs, p.sections, p.quad_start,
                         p.quad_list, np.full(world.n_cars, -1), alone, world._scratch)
     assert together.tobytes() == alone.tobytes()
+
+
+def test_a_track_reset_late_ends_on_its_own_ticks(backend):
+    # Track 1 is put back on the start at tick 10: its race lasts 50 ticks from there, so
+    # at tick 50 only track 0's time is up, and the World is done at tick 60.
+    world = World([corridor(half_width=5000), corridor(half_width=5000)], 4, max_ticks=50,
+                  backend=backend)
+    still = np.zeros((4, 2))
+    for _ in range(10):
+        assert world.step(still).tracks_done.tolist() == [False, False]
+    world.reset_tracks([1])
+    for tick in range(11, 61):
+        result = world.step(still)
+        assert world.track_ticks.tolist() == [tick, tick - 10]
+        assert result.tracks_done.tolist() == [tick >= 50, tick >= 60]
+        assert result.done == (tick == 60)
+    assert world.alive.all()
+
+
+def test_a_track_whose_cars_all_crashed_is_done_while_the_others_race(backend):
+    # Track 0's cars face a wall 40 px off; track 1's drive down an open corridor.
+    wall = corridor(half_width=40.0, spawn=(0.0, 0.0, 90.0))
+    world = World([wall, corridor(half_width=5000)], 4, backend=backend)
+    full = np.tile([0.0, 1.0], (4, 1))
+    result = world.step(full)
+    while world.alive[:2].any():
+        assert result.tracks_done.tolist() == [False, False] and not result.done
+        result = world.step(full)
+    assert result.tracks_done.tolist() == [True, False] and not result.done
+    world.reset_tracks([0])  # back on the start: racing again
+    assert world.step(full).tracks_done.tolist() == [False, False]
+
+
+def test_one_track_reset_late_ends_on_its_own_ticks(backend):
+    world = World(corridor(half_width=5000), 2, max_ticks=30, backend=backend)
+    for _ in range(20):
+        world.step(np.zeros((2, 2)))
+    world.reset_tracks([0])
+    done = [world.step(np.zeros((2, 2))).done for _ in range(30)]
+    assert done == [False] * 29 + [True] and world.tick == 50
+
+
+def test_tracks_done_is_every_tracks_own_end_at_every_tick(backend):
+    # Interleaved cars, random networks (most crash), tracks put back on the start at
+    # staggered ticks: each flag is its track's cars all crashed or its time up.
+    tracks = [generate_track(s) for s in SEEDS]
+    index = np.arange(12) % 3
+    world = World(tracks, 12, track_index=index, max_ticks=150, backend=backend)
+    brains = MLPPopulation.random(np.random.default_rng(4), 12)
+    obs, flags = world.observe(), []
+    for tick in range(400):
+        result = world.step(brains.act(obs))
+        own = [not world.alive[index == t].any() or world.track_ticks[t] >= 150
+               for t in range(3)]
+        assert result.tracks_done.tolist() == own and result.done == all(own)
+        assert not result.tracks_done.flags.writeable
+        flags.append(own)
+        obs = result.obs
+        ended = np.flatnonzero(result.tracks_done).tolist()
+        if ended and tick % 50 == 0:
+            obs = world.reset_tracks(ended)
+    assert [False, False, False] in flags and [True, True, True] in flags
+    assert any(len(set(f)) == 2 for f in flags)  # some ticks with tracks over and racing
+
+
+def test_one_track_readings_of_a_world_of_several_say_what_to_read(backend):
+    world = World([generate_track(s) for s in SEEDS], 3, backend=backend)
+    for name in ("track", "grid", "checkpoints"):
+        with pytest.raises(MultipleTracksError) as caught:
+            getattr(world, name)
+        message = str(caught.value)
+        assert f"World.{name}" in message and "races 3 tracks" in message
+        assert "world.tracks[t]" in message and "track_index" in message
+        assert "track_view(t)" in message
+    # not an AttributeError, which hasattr would take for a missing attribute
+    assert issubclass(MultipleTracksError, ValueError)
+    assert not issubclass(MultipleTracksError, AttributeError)
+    with pytest.raises(MultipleTracksError):
+        hasattr(world, "track")
+    view = world.track_view(1)
+    assert view.track is world.tracks[1] and view.tracks == [view.track]
+    assert view.track_index.tolist() == [0] and view.n_tracks == 1
+    same = generate_track(0)
+    world = World([same, same], 2, backend=backend)  # one track twice: that track
+    assert world.track is same and world.checkpoints.shape == same.checkpoints.shape

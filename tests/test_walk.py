@@ -113,8 +113,9 @@ def test_a_pursuit_lap_reads_the_same_walking_or_scanning():
     track = generate_track(11)
     driver = PursuitController(track)
     worlds = [World(track, 1) for _ in range(2)]
-    worlds[1]._pack = packs([track])[1]  # the same World, its rays scanning
-    assert worlds[0]._pack.meta[0, fast.WALK] == 1.0 and worlds[1]._pack.meta[0, fast.WALK] == 0
+    worlds[1].raced_tracks.pack = packs([track])[1]  # the same World, its rays scanning
+    walking, scanning = (w.raced_tracks.pack.meta[0, fast.WALK] for w in worlds)
+    assert walking == 1.0 and scanning == 0
     for _ in range(1200):
         actions = driver.act_world(worlds[0])
         a, b = (w.step(actions) for w in worlds)
@@ -149,7 +150,7 @@ def test_a_track_with_a_folded_quad_scans_instead():
     x, y, angle = road_points(plain, rng, 2000)
     assert_same([plain], x, y, angle, np.zeros(2000, np.int64))
     worlds = [World(folded, 4, backend=b) for b in ("numba", "numpy")]
-    assert worlds[0]._pack.meta[0, fast.WALK] == 0.0
+    assert worlds[0].raced_tracks.pack.meta[0, fast.WALK] == 0.0
     actions = np.tile([[0.3, 1.0], [-0.2, 1.0]], (2, 1))
     for _ in range(40):
         a, b = (w.step(actions) for w in worlds)

@@ -1,5 +1,7 @@
 """Crash, scoring, episode end and determinism of the World."""
 
+import pickle
+
 import numpy as np
 import pytest
 from conftest import Arena, corridor
@@ -9,7 +11,7 @@ from hypothesis import strategies as st
 from racer.agents.mlp import MLPPopulation
 from racer.car.score import laps
 from racer.track import generate_track
-from racer.world import EPISODE_TICKS, World
+from racer.world import EPISODE_TICKS, StepResult, World
 
 
 def test_crash_when_closer_than_30_px_to_a_wall(backend):
@@ -139,3 +141,24 @@ def rollout(seed: int, backend: str, ticks: int = EPISODE_TICKS) -> list[np.ndar
 def test_same_seed_same_1200_tick_rollout_bit_for_bit(seed):
     a, b = rollout(seed, "auto"), rollout(seed, "auto")
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_a_step_result_is_the_4_tuple_with_each_tracks_end_beside_it(backend):
+    world = World(corridor(half_width=5000), 2, max_ticks=3, backend=backend)
+    for tick in range(1, 4):
+        result = world.step(np.zeros((2, 2)))
+        obs, gained, crashed, done = result  # the stable interface unpacks as four
+        assert len(result) == 4 and done is result.done and obs is result.obs
+        assert result.tracks_done.tolist() == [done] == [tick == 3]
+    assert "tracks_done=array([ True])" in repr(result)
+    made = StepResult(obs, gained, crashed, True)  # as others build one
+    assert made.tracks_done.tolist() == [True]
+    again = pickle.loads(pickle.dumps(made))
+    assert again.done and again.tracks_done.tolist() == [True]
+
+
+def test_a_longer_time_limit_set_later_counts_from_the_reset(backend):
+    world = World(corridor(half_width=5000), 1, max_ticks=5, backend=backend)
+    assert [world.step([[0.0, 0.0]]).done for _ in range(5)][-1]
+    world.max_ticks = 8
+    assert [world.step([[0.0, 0.0]]).done for _ in range(3)] == [False, False, True]

@@ -130,7 +130,7 @@ class PursuitBrain(Brain):
 
     def start(self, world) -> None:
         # A world is reused from race to race: compare tracks, not worlds.
-        tracks = list(getattr(world, "tracks", None) or [world.track])
+        tracks = list(world.tracks)  # a World's T, or a TrackView's one
         if (self._controller is None or len(tracks) != len(self._tracks)
                 or any(a is not b for a, b in zip(tracks, self._tracks, strict=True))):
             plans = {}

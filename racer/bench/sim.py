@@ -58,12 +58,10 @@ def bench_sim(cars: int = 40, seconds: float = 3.0, seed: int = 0,
         car_steps += live
         ticks += 1
         obs = result.obs
-        timed_out = world.tick >= timeout
         ended = None
-        if tracks == 1:  # today's loop: over when every car has crashed or time is up
-            ended = [0] if world.n_alive == 0 or timed_out else None
-        elif timed_out or world.n_alive < live:  # a track may be over (a car crashed)
-            ended = _over(world, cars, timed_out)
+        if world.n_alive < live or world.tick >= timeout:  # a track may be over
+            over = result.tracks_done.tolist()  # a few bools: cheaper in Python than numpy
+            ended = [t for t, done in enumerate(over) if done] if True in over else None
         if ended:
             episodes += len(ended)
             if time.perf_counter() >= deadline:
@@ -119,13 +117,4 @@ def _breakdown(timings: np.ndarray, new_tracks_s: float, episodes: int,
         "fresh_track_us": round(new_tracks_s / max(episodes, 1) * 1e6, 1),
         "fresh_ns_a_car_step": round(new_tracks_s / max(car_steps, 1) * 1e9, 1),
     }
-
-
-def _over(world: World, cars: int, timed_out: bool) -> list[int]:
-    """The tracks of a bench World (``cars`` cars each) whose cars have all crashed or, when
-    ``timed_out``, whose time is up."""
-    alive = world.alive.tobytes()  # a byte a car: is there a live one in each track's block?
-    late = (world.track_ticks >= EPISODE_TICKS).tolist() if timed_out else None
-    return [t for t in range(world.n_tracks)
-            if alive.find(1, t * cars, (t + 1) * cars) < 0 or (late is not None and late[t])]
 

@@ -1,8 +1,16 @@
 """The whole tick compiled with numba: physics, crash, scoring and rays for N cars in one
-call, the cars of every track of a World together (each car reads its own track's grid and
-checkpoints, car/pack.py). It mirrors the numpy path (physics.py, sensors.py, world.py)
-operation for operation; the tests hold the two to 1e-9 over full rollouts.
-RACER_NO_NUMBA=1 turns it off."""
+call, the cars of every track of a World together (each car reads its own track's road and
+checkpoints, car/pack.py); and the few other loops a World runs (the readings at the start,
+the tracks' ends, the grids' and roads' builds).
+
+Its numpy reference, car/reference.py, computes the same numbers: the physics and the
+scoring are the same formulas in the same order, but the rays and the crash test take
+another way to their numbers. The reference tests every wall segment its WallGrid lists for
+the car's cell (car/sensors.py); here a walkable road's rays walk its quads (car/walk.py)
+and the crash test reads a finer grid's lists (car/road.py), and only a track that does not
+walk, or a car off the road, scans segments as the reference does. tests/test_backends.py
+holds the two to 1e-9 px at every tick of full rollouts. RACER_NO_NUMBA=1 turns this module
+off (the World then runs the reference)."""
 
 from __future__ import annotations
 
@@ -28,7 +36,7 @@ try:
     if os.environ.get("RACER_NO_NUMBA"):
         raise ImportError("RACER_NO_NUMBA is set")
     from numba import njit
-except ImportError:  # pragma: no cover - the numpy path serves
+except ImportError:  # pragma: no cover - the numpy reference (car/reference.py) serves
     njit = None
 
 AVAILABLE = njit is not None
@@ -219,6 +227,32 @@ def _tick(state, alive, score, params, actions, track_index, tracks, segments, c
     return n_alive
 
 
+NEVER = np.iinfo(np.int64).max
+"""A tick no World reaches: track_ends' next check where every track is over."""
+
+
+def _track_ends(alive, track_index, started, tick, max_ticks, ends):  # pragma: no cover
+    """Which tracks' races are over at World tick ``tick``: ends (T,) bool, written, true
+    where none of the track's cars is alive (alive (N,) bool, track_index (N,)) or
+    ``max_ticks`` have passed since its reset (started (T,) int64, the tick of it). Returns
+    (how many are over, the next tick at which one not over runs out of time, or NEVER)."""
+    n_tracks = ends.shape[0]
+    for t in range(n_tracks):
+        ends[t] = True
+    for i in range(alive.shape[0]):
+        if alive[i]:
+            ends[track_index[i]] = False
+    over, recheck = 0, NEVER
+    for t in range(n_tracks):
+        if tick - started[t] >= max_ticks:
+            ends[t] = True
+        if ends[t]:
+            over += 1
+        else:
+            recheck = min(recheck, started[t] + max_ticks)
+    return over, recheck
+
+
 if AVAILABLE:
     _compile = njit(cache=True, nogil=True)
     # What allocates nothing runs without the reference counts numba would keep on the
@@ -241,8 +275,9 @@ if AVAILABLE:
     sense = _compile(_sense)
     sense_cars = _borrow(_sense_cars)
     tick = _borrow(_tick)
+    track_ends = _borrow(_track_ends)
 else:
-    sense = sense_cars = tick = wrap = None
+    sense = sense_cars = tick = track_ends = wrap = None
 
 
 _SURE = 1e-6

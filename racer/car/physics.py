@@ -1,4 +1,4 @@
-"""Car dynamics, vectorized over N cars (numpy reference path).
+"""Car dynamics, vectorized over N cars (the numpy reference tick's, car/reference.py).
 
 Per tick, for each live car (spec, DESIGN.md):
 ``speed = min(speed + acceleration * throttle, max_speed) * friction``,

@@ -2,7 +2,7 @@
 
 A car's score is the checkpoints it reached, in order, counted round lap after lap (the
 spawn's own checkpoint first, on the first tick); ties break on the distance to the next
-checkpoint. The compiled tick counts the score; these read it.
+checkpoint. The tick counts the score (car/fast.py, car/reference.py); these read it.
 """
 
 from __future__ import annotations

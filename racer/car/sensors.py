@@ -1,4 +1,5 @@
-"""Ray sensors and wall clearance, vectorized over N cars (numpy reference path).
+"""Ray sensors and wall clearance, vectorized over N cars (the numpy reference tick's,
+car/reference.py).
 
 Each of the 5 rays (``RAY_ENDS``, in the car's frame) reads the distance from the car's
 centre to the nearest wall along the ray, divided by the ray's length: 1.0 means no wall
