@@ -46,7 +46,8 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
     return None
 
 
-def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: int) -> None:
+def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: int,
+                grace_s: float = 10.0) -> None:
     """Open the window on a race of these drivers (racer race without --headless)."""
     import pyglet
 
@@ -62,7 +63,7 @@ def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: i
 
     race = next(k.name for k in registry.BRAINS if k.races)
     options = AppOptions(brain=race, track=track,
-                         race=RaceSetup(tuple(models), pursuit, human, laps))
+                         race=RaceSetup(tuple(models), pursuit, human, laps, grace_s))
     try:
         app = App(options)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
