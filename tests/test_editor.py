@@ -214,3 +214,19 @@ def test_a_generated_track_opens_in_the_editor_and_a_gate_csv_says_it_cannot():
     plain = Track(track.left, track.right, track.gates, name="old.csv")
     editor.open(plain)
     assert editor.draft.cells == [] and "old.csv: not a tile track" in editor.message
+
+
+def test_the_verdict_names_cells_by_the_numbers_the_grid_shows(window):
+    editor = window.editor
+    for cell in [(0, 0), (1, 0), (3, 2)]:  # the third does not touch the second
+        click(window, *editor.cell_centre(cell))
+    window.on_draw()
+    texts = [label.text for label in editor.labels]
+    assert "not a closed loop: cells 2 and 3 are not grid neighbours" in texts
+    # the numbers drawn on those two cells are "2" and "3"
+    numbers = {label.text: (label.x, label.y) for label in editor.labels[-3:]}
+    for number, cell in (("2", (1, 0)), ("3", (3, 2))):
+        x, y = numbers[number]
+        cx, cy = editor.cell_centre(cell)
+        half = editor.layout.zoom * 768 / 2  # half a tile, window px
+        assert abs(x - cx) < half and abs(y - cy) < half

@@ -67,8 +67,8 @@ def test_an_open_chain_is_not_a_closed_loop():
     assert draft.verdict().startswith("not a closed loop: no cells")
     for cell in [(0, 0), (1, 0), (2, 0), (2, 1)]:
         draft.add(cell)
-    assert draft.verdict() == ("not a closed loop: the chain of 4 cells ends at (2, 1), not "
-                               "next to its start (0, 0)")
+    assert draft.verdict() == ("not a closed loop: the chain of 4 cells ends at cell 4, not "
+                               "next to its start, cell 1")
     assert draft.track() is None and not draft.closed
 
 
@@ -77,7 +77,7 @@ def test_a_click_on_a_cell_that_does_not_touch_the_chain_says_so():
     draft.add((0, 0))
     draft.add((1, 0))
     assert draft.add((3, 2))  # laid, but the verdict says where the chain breaks
-    assert draft.verdict() == "not a closed loop: (1, 0) and (3, 2) are not grid neighbours"
+    assert draft.verdict() == "not a closed loop: cells 2 and 3 are not grid neighbours"
     assert sorted(draft.ports) == [0]  # no crossing between the two
 
 
@@ -102,7 +102,7 @@ def test_a_cell_is_laid_once_and_only_on_the_grid():
 def test_a_cell_taken_out_leaves_a_gap_that_the_next_click_beside_it_fills():
     draft = border()
     draft.toggle((2, 0))  # out of the middle of the bottom row
-    assert draft.verdict() == "not a closed loop: (1, 0) and (3, 0) are not grid neighbours"
+    assert draft.verdict() == "not a closed loop: cells 2 and 3 are not grid neighbours"
     draft.add((1, 1))  # touches (1, 0), before the gap: goes into it
     draft.add((2, 1))
     draft.add((3, 1))

@@ -6,7 +6,8 @@ port slot (0, 1, 2: at 1/6, 1/2, 5/6 of the tile edge, counted along +x or +y as
 says in one line why it cannot be raced yet, and :meth:`~TrackDraft.track` builds the
 Track with the generator's own :func:`~racer.track.generate.build_track`, so an edited
 track is made exactly as a generated one is. World px, y up; a cell ``(col, row)`` covers
-``[col, col + 1] x [row, row + 1]`` times TILE.
+``[col, col + 1] x [row, row + 1]`` times TILE. The verdict names a cell as the editor's
+grid numbers it on screen: by its place in the chain, from 1 ("cells 2 and 3").
 """
 
 from __future__ import annotations
@@ -194,12 +195,13 @@ class TrackDraft:
         cells, n = self.cells, len(self.cells)
         if n == 0:
             return "not a closed loop: no cells laid yet (click or drag through the grid)", None
-        for a, b in zip(cells, cells[1:], strict=False):
+        for i, (a, b) in enumerate(zip(cells, cells[1:], strict=False)):
             if not is_neighbour(a, b):
-                return f"not a closed loop: {a} and {b} are not grid neighbours", None
+                return (f"not a closed loop: cells {i + 1} and {i + 2} are not grid "
+                        "neighbours"), None
         if not self.closed:
             return (f"not a closed loop: the chain of {n} cell{'s' * (n != 1)} ends at "
-                    f"{cells[-1]}, not next to its start {cells[0]}"), None
+                    f"cell {n}, not next to its start, cell 1"), None
         if n < MIN_LOOP_CELLS:
             return (f"too short: a loop passes through at least {MIN_LOOP_CELLS} cells, as "
                     f"the generator's do; this one has {n}"), None
