@@ -232,6 +232,22 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
+class RaceConfig:
+    """A race of what you trained in the window (its card in the picker; racer race takes
+    the same as options)."""
+
+    time_limit_s: float = 135.0
+    """Seconds the race may last at most (45 a lap of the 3: racer/race/race.py)."""
+    grace_s: float = 10.0
+    """Seconds the race goes on after the winner finishes (racer race --grace)."""
+
+    def check(self, source: str) -> None:
+        _require(source, "race.time_limit_s", 1 <= self.time_limit_s <= 3600,
+                 "seconds from 1 to 3600")
+        _require(source, "race.grace_s", 0 <= self.grace_s <= 3600, "seconds from 0 to 3600")
+
+
+@dataclass(frozen=True)
 class Config:
     """Everything a run needs; ``configs/*.toml`` fill it. The defaults are the paper's
     numbers, but for two additions to the EA that make it generalize (see
@@ -241,6 +257,7 @@ class Config:
     car: CarParams = field(default_factory=CarParams)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
     td3: TD3Config = field(default_factory=TD3Config)
+    race: RaceConfig = field(default_factory=RaceConfig)
 
     def check(self, source: str = "config") -> Config:
         r = self.run
@@ -255,6 +272,7 @@ class Config:
                  "a whole number from 1 to 1000")
         self.evolution.check(source)
         self.td3.check(source)
+        self.race.check(source)
         return self
 
     def with_overrides(self, section: str, **values: Any) -> Config:

@@ -216,6 +216,15 @@ class World:
         self._put_on_start(tracks, self.raced_tracks.cars_of(tracks))
         return self._obs.copy()
 
+    def park(self, cars) -> None:
+        """Stop ``cars`` (indices or an (N,) mask) where they are, out of the race as a
+        crashed car is (``alive`` False, speed 0, score kept) until ``reset``: a race's
+        finished cars (racer/race/race.py). The race may end with them (``done``)."""
+        self.alive[cars] = False
+        self.speed[cars] = 0.0
+        self.n_alive = int(np.count_nonzero(self.alive))
+        self._refresh_done()
+
     def track_view(self, track: int) -> TrackView:
         """The cars of track index ``track``, read as a World of that track alone."""
         return TrackView(self, track)

@@ -2,6 +2,7 @@
 track, each with its own car; results per car (position, laps, best lap, finish)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,10 +36,12 @@ def test_race_headless_json_ranks_two_saved_models_and_the_pursuit_driver(models
     assert main(["race", models[0], models[1], "--pursuit", "--seed", "3", "--laps", "1",
                  "--headless", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["track_seed"] == 3 and out["laps"] == 1
+    assert out["track_seed"] == 3 and out["laps"] == 1 and out["grace_s"] == 10
     results = out["results"]
     assert [r["position"] for r in results] == [1, 2, 3]
-    assert {r["name"] for r in results} == {"ea-run", "model", "pursuit"}
+    assert {r["name"] for r in results} == {"EA g3 s0", "TD3 e3 s0", "pursuit"}
+    winner = results[0]["finish_s"]  # the others neither finish nor all crash: the grace
+    assert out["duration_s"] <= winner + 10 + 1e-9
     assert all(set(r) == RESULT_KEYS for r in results)
     first = results[0]
     assert first["name"] == "pursuit" and first["laps"] == 1 and not first["crashed"]
@@ -96,14 +99,101 @@ def test_bad_race_input_is_one_line(capsys, tmp_path):
         HeadlessRace(Lineup([Entrant("p", PursuitBrain(1))]), generate_track(0), n_laps=0)
 
 
-def test_a_finished_car_s_result_is_what_it_had_when_it_finished():
+def test_a_finished_car_is_parked_at_the_line_and_counts_no_more():
     lineup = Lineup([Entrant("p", PursuitBrain(1)), Entrant("q", StandStill())])
     race = HeadlessRace(lineup, generate_track(0), n_laps=1)
     while race.record.finished_at[0] < 0:
         race.step()
-    at_finish = int(race.world.score[0])
-    for _ in range(100):  # it drives on; the other has not finished
-        race.step()
-    first = race.record.results(race.world)[0]
-    assert race.world.score[0] > at_finish and first["checkpoints"] == at_finish
-    assert first["laps"] == 1 and at_finish == len(race.world.checkpoints) + 1
+    world = race.world
+    at_finish, where = int(world.score[0]), (float(world.x[0]), float(world.y[0]))
+    assert world.speed[0] == 0 and not world.alive[0]  # parked on the tick it finished
+    for _ in range(100):  # the other has not finished: the race goes on
+        assert not race.step()
+    assert (world.x[0], world.y[0]) == where and world.score[0] == at_finish
+    first, second = race.record.results(world)
+    assert first["checkpoints"] == at_finish and not first["crashed"]
+    assert first["laps"] == 1 and at_finish == len(world.checkpoints) + 1
+    board = race.record.standings(world)  # the leaderboard says what the results say
+    assert [r["car"] for r in board] == [0, 1] and board[0]["finished"]
+    assert [(r["rank"], r["name"], r["checkpoints"]) for r in board] == [
+        (x["position"], x["name"], x["checkpoints"]) for x in (first, second)]
+    assert not board[0]["crashed"] and board[0]["lap"] + 1 == 1  # its last lap, shown
+
+
+def test_a_race_ends_its_grace_after_the_winner_when_a_car_stalls():
+    lineup = Lineup([Entrant("p", PursuitBrain(1)), Entrant("q", StandStill())])
+    race = HeadlessRace(lineup, generate_track(0), n_laps=1, grace_s=2.0)
+    results = race.run()
+    assert results[0]["finish_s"] is not None and results[1]["finish_s"] is None
+    assert race.duration_s == pytest.approx(results[0]["finish_s"] + 2.0)
+    assert race.world.tick < race.world.max_ticks  # not the time limit
+
+
+def test_a_race_ends_when_every_car_has_finished():
+    lineup = Lineup([Entrant(f"p{i}", PursuitBrain(1)) for i in range(3)])
+    race = HeadlessRace(lineup, generate_track(2), n_laps=1, grace_s=30.0)
+    results = race.run()
+    assert race.duration_s == max(r["finish_s"] for r in results)
+
+
+def test_a_race_ends_at_its_time_limit_when_told_one():
+    lineup = Lineup([Entrant("q", StandStill())])
+    race = HeadlessRace(lineup, generate_track(0), n_laps=1, max_ticks=200)
+    race.run()
+    assert race.duration_s == 5.0
+
+
+def test_the_cli_s_grace_default_is_the_race_s():
+    from racer.cli.race import GRACE_S as CLI_GRACE
+    from racer.config import RaceConfig
+    from racer.race.race import GRACE_S, TIME_PER_LAP
+
+    assert CLI_GRACE == GRACE_S == RaceConfig().grace_s
+    assert RaceConfig().time_limit_s == 3 * TIME_PER_LAP  # the window's race: 3 laps
+
+
+def test_racer_race_json_says_each_finish_and_the_race_s_duration(capsys):
+    assert main(["race", "--pursuit", "--seed", "2", "--laps", "1", "--grace", "3",
+                 "--headless", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (only,) = out["results"]
+    assert out["grace_s"] == 3 and out["duration_s"] == only["finish_s"]  # all finished
+    assert main(["race", "--pursuit", "--grace", "-1", "--headless"]) == 2
+    assert "--grace -1" in capsys.readouterr().err
+
+
+def test_park_stops_cars_where_they_are_and_a_world_of_parked_cars_is_done():
+    from racer.world import World
+
+    world = World(generate_track(0), 2)
+    for _ in range(20):
+        world.step(np.array([[0.0, 1.0], [0.0, 1.0]]))
+    x, y, score = world.x.copy(), world.y.copy(), world.score.copy()
+    world.park([0])
+    assert world.speed[0] == 0 and not world.alive[0] and world.n_alive == 1
+    result = world.step(np.array([[0.0, 1.0], [0.0, 1.0]]))
+    moved = np.hypot(world.x - x, world.y - y)
+    assert moved[0] == 0 and world.score[0] == score[0] and moved[1] > 5
+    assert not result.done
+    world.park(np.array([False, True]))
+    assert world.step(np.zeros((2, 2))).done
+
+
+def test_drivers_are_named_by_brain_generations_or_episodes_and_seed(models):
+    from racer.race.lineup import model_name
+
+    ea, td3_model, save = models
+    assert model_name(ea) == "EA g3 s0"
+    assert model_name(td3_model) == "TD3 e3 s0"  # a model file in a run directory
+    assert model_name(save) == Path(save).stem  # an original-game save: its file
+
+
+def test_a_lineup_may_leave_out_a_model_that_does_not_load(models, tmp_path):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "model.npz").write_bytes(b"not a model")
+    with pytest.raises(RacerError):
+        make_lineup([models[0], str(broken)], pursuit=True)
+    lineup = make_lineup([models[0], str(broken)], pursuit=True, skip_unreadable=True)
+    assert lineup.names == ["EA g3 s0", "pursuit"]
+    assert len(lineup.skipped) == 1 and lineup.skipped[0].startswith("broken: ")

@@ -33,6 +33,8 @@ class Lineup(Brain):
         self.names = [e.name for e in self.entrants]
         self.n_cars = len(self.entrants)
         self.params = [e.brain.params for e in self.entrants]
+        self.skipped: list[str] = []
+        """The saved models left out because they did not load ("name: why")."""
 
     @property
     def keyboard_car(self) -> int | None:
@@ -65,9 +67,23 @@ def unique_names(names: list[str]) -> list[str]:
 
 
 def model_name(path: str | Path) -> str:
-    """A saved model's name on the leaderboard: a run directory's name, else the file's."""
+    """A saved model's short name on the leaderboard: for a run directory (or a model file
+    in one), its brain, generations or episodes done and seed, as "EA g50 s3" or
+    "TD3 e300 s1" (read from its config.toml and history.csv); for another file, its
+    name without the suffix."""
+    from racer.agents import registry
+    from racer.config import load_config
+
     path = Path(path)
-    return path.name if path.is_dir() else path.stem
+    run = path if path.is_dir() else path.parent
+    try:
+        config = load_config(run / "config.toml")
+        kind = registry.of_config(config)
+        with open(run / "history.csv", encoding="utf-8") as file:
+            rows = max(0, sum(1 for line in file if line.strip()) - 1)  # after the header
+    except (RacerError, OSError, ValueError):
+        return path.name if path.is_dir() else path.stem
+    return f"{kind.name.upper()} {(kind.unit or 'row')[0]}{rows} s{config.run.seed}"
 
 
 def entrants(models: list[tuple[str, Brain]], pursuit: bool = False,
@@ -88,10 +104,22 @@ def entrants(models: list[tuple[str, Brain]], pursuit: bool = False,
     return [Entrant(name, brain) for name, (_, brain) in zip(names, found, strict=True)]
 
 
-def lineup(models, pursuit: bool = False, read_keys=None) -> Lineup:
+def lineup(models, pursuit: bool = False, read_keys=None, skip_unreadable: bool = False
+           ) -> Lineup:
     """A race's Lineup: the saved models (each loaded as racer eval does), the pursuit
-    driver, you (``read_keys``: the window's arrow keys)."""
+    driver, you (``read_keys``: the window's arrow keys). A model that does not load raises
+    its RacerError; with ``skip_unreadable`` it is left out instead, and said in the
+    Lineup's ``skipped`` ("name: why", one a model)."""
     from racer.agents.registry import load_brain
 
-    return Lineup(entrants([(model_name(m), load_brain(m)) for m in models], pursuit,
-                           read_keys))
+    loaded, skipped = [], []
+    for model in models:
+        try:
+            loaded.append((model_name(model), load_brain(model)))
+        except RacerError as error:
+            if not skip_unreadable:
+                raise
+            skipped.append(f"{Path(model).name}: {error}")
+    built = Lineup(entrants(loaded, pursuit, read_keys))
+    built.skipped = skipped
+    return built

@@ -1,9 +1,12 @@
 """A race of what you trained: saved models of every kind, the pursuit driver and you, one
 car each on one track, over a number of laps (``racer race``; the window's Race mode).
 
-A car finishes when it completes the laps; the race ends when every car has finished or
-crashed, or at its time limit (``TIME_PER_LAP`` s a lap). Positions: finished cars by
-finishing time, then the others by checkpoints (ties: closer to the next checkpoint).
+A car finishes when it completes the laps: it stops at once where it is, just past the
+line (``World.park``), and counts no more. The race ends when every car has finished or
+crashed, ``grace_s`` seconds after the winner finished (``GRACE_S`` by default: a stalled
+car does not hold the others at the line), or at its time limit (``TIME_PER_LAP`` s a lap
+unless told). Positions: finished cars by finishing time, then the others by checkpoints
+(ties: closer to the next checkpoint).
 :class:`RaceRecord` keeps that score for any world (the window's Session's too);
 :class:`HeadlessRace` drives a line-up through one race headless.
 """
@@ -15,14 +18,17 @@ import math
 import numpy as np
 
 from racer.car.score import laps, rank
+from racer.config import RaceConfig
 from racer.errors import RacerError
-from racer.race.lap_times import LapTimes
+from racer.race.lap_times import LapTimes, standings
 from racer.race.lineup import Lineup
 from racer.track import Track
 from racer.world import TICKS_PER_SECOND, World
 
 TIME_PER_LAP = 45.0
 """Seconds a lap the race allows (the pursuit driver laps a track in 10 to 15 s)."""
+GRACE_S = RaceConfig().grace_s
+"""Seconds the race goes on after the winner finishes, for the others to finish (10)."""
 
 
 def time_limit(n_laps: int) -> int:
@@ -31,12 +37,16 @@ def time_limit(n_laps: int) -> int:
 
 
 class RaceRecord:
-    """Who has finished a race of ``n_laps`` laps, when, and the lap times, tick by tick."""
+    """Who has finished a race of ``n_laps`` laps, when, and the lap times, tick by tick;
+    a finished car is parked (``World.park``); the race ends ``grace_s`` s after the first
+    finish at the latest."""
 
-    def __init__(self, names: list[str], n_laps: int) -> None:
+    def __init__(self, names: list[str], n_laps: int, grace_s: float = GRACE_S) -> None:
         if n_laps < 1:
             raise RacerError(f"--laps {n_laps}: must be 1 or more")
-        self.names, self.n_laps = list(names), n_laps
+        if not (math.isfinite(grace_s) and grace_s >= 0):
+            raise RacerError(f"--grace {grace_s}: must be a number of seconds, 0 or more")
+        self.names, self.n_laps, self.grace_s = list(names), n_laps, float(grace_s)
         self.lap_times = LapTimes()
         self.finished_at = np.zeros(0, dtype=np.int64)
         self.final_score = np.zeros(0, dtype=np.int64)
@@ -46,18 +56,34 @@ class RaceRecord:
         self.finished_at = np.full(world.n_cars, -1, dtype=np.int64)
         """The tick each car completed its laps, -1 while it has not."""
         self.final_score = np.zeros(world.n_cars, dtype=np.int64)
-        """Each finished car's checkpoints when it finished (it drives on; they count not)."""
+        """Each finished car's checkpoints when it finished (it is parked: they stay)."""
+
+    @property
+    def finished(self) -> np.ndarray:
+        """(N,) bool: the cars that have completed the laps."""
+        return self.finished_at >= 0
+
+    @property
+    def first_finish(self) -> int | None:
+        """The tick the winner finished, or None while no car has."""
+        return int(self.finished_at[self.finished].min()) if self.finished.any() else None
 
     def update(self, world: World) -> None:
-        """After each tick."""
+        """After each tick: lap times; the cars that finished on it are parked."""
         self.lap_times.update(world)
         done = (laps(world.score, len(world.checkpoints)) >= self.n_laps) & (self.finished_at < 0)
-        self.finished_at[done] = world.tick
-        self.final_score[done] = world.score[done]
+        if done.any():
+            self.finished_at[done] = world.tick
+            self.final_score[done] = world.score[done]
+            world.park(done)
 
     def over(self, world: World) -> bool:
+        """Every car finished or crashed, the grace after the winner spent, or time up."""
+        first = self.first_finish
         return bool(world.tick >= world.max_ticks
-                    or not (world.alive & (self.finished_at < 0)).any())
+                    or not (world.alive & ~self.finished).any()
+                    or (first is not None
+                        and world.tick - first >= round(self.grace_s * TICKS_PER_SECOND)))
 
     def order(self, world: World) -> list[int]:
         """Cars, first place first."""
@@ -66,6 +92,29 @@ class RaceRecord:
         rest = [int(c) for c in rank(world.score, world.next_checkpoint_distance)
                 if self.finished_at[c] < 0]
         return [int(c) for c in first] + rest
+
+    def standings(self, world: World, top: int | None = None,
+                  also: int | None = None) -> list[dict]:
+        """The leaderboard's rows (racer.race.lap_times.standings') in this record's order,
+        the one results() gives: finished cars first, by finishing time, marked
+        ``finished`` (not crashed, on their last lap), each row named. ``top`` and
+        ``also`` as standings' (the first rows; a selected car's row after them)."""
+        order = self.order(world)
+        keep = order if top is None else order[:top]
+        if also is not None and also not in keep:
+            keep = keep + [also]
+        rows = {r["car"]: r for r in standings(world, self.lap_times)}
+        lead = int(world.score[order[0]])
+        out = []
+        for car in keep:
+            row = rows[car]
+            row["rank"], row["name"] = order.index(car) + 1, self.names[car]
+            row["finished"] = bool(self.finished[car])
+            row["gap"] = lead - int(world.score[car])
+            if row["finished"]:
+                row["crashed"], row["lap"] = False, self.n_laps - 1
+            out.append(row)
+        return out
 
     def results(self, world: World) -> list[dict]:
         """Per car, in finishing order: position, name, checkpoints, laps, best lap (s),
@@ -87,10 +136,12 @@ class RaceRecord:
 class HeadlessRace:
     """One race of ``lineup`` on ``track`` over ``n_laps`` laps, a tick at a time."""
 
-    def __init__(self, lineup: Lineup, track: Track, n_laps: int = 3) -> None:
-        self.record = RaceRecord(lineup.names, n_laps)
+    def __init__(self, lineup: Lineup, track: Track, n_laps: int = 3,
+                 grace_s: float = GRACE_S, max_ticks: int | None = None) -> None:
+        self.record = RaceRecord(lineup.names, n_laps, grace_s)
         self.lineup = lineup
-        self.world = World(track, lineup.n_cars, lineup.params, max_ticks=time_limit(n_laps))
+        ticks = time_limit(n_laps) if max_ticks is None else max_ticks
+        self.world = World(track, lineup.n_cars, lineup.params, max_ticks=ticks)
         self.record.start(self.world)
         self.lineup.start(self.world)
         self._obs = self.world.observe()
@@ -107,6 +158,11 @@ class HeadlessRace:
         while not self.step():
             pass
         return self.record.results(self.world)
+
+    @property
+    def duration_s(self) -> float:
+        """Seconds the race has lasted (its whole length, once over)."""
+        return round(self.world.tick / TICKS_PER_SECOND, 3)
 
 
 def results_table(rows: list[dict]) -> str:

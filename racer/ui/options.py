@@ -26,12 +26,16 @@ class AppOptions:
     width: int = 1280
     height: int = 720
     race: RaceSetup | None = None
-    """A race's line-up (racer race); None: the picker's race (the newest saved models)."""
+    """A race's line-up (racer race); None: the picker's race (the saved runs chosen on
+    its card, else the newest)."""
 
 
 @dataclass(frozen=True)
 class RaceSetup:
     models: tuple[str, ...] = ()
+    """The saved models that race (run directories, model files)."""
     pursuit: bool = True
     human: bool = True
     laps: int = 3
+    grace_s: float = 10.0
+    """Seconds the race goes on after the winner finishes (racer race --grace)."""
