@@ -464,7 +464,8 @@ def test_the_picker_opens_an_empty_editor_and_esc_comes_back(tmp_path):
 
 def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
     """An episode that crashes early still owes its learner hundreds of updates (about
-    0.6 ms each): the window does them a slice at a time, within the frame's budget."""
+    0.6 ms each): the window does them in each frame's time left, the next episode driving
+    meanwhile (Session.learn)."""
     import time
 
     from racer.config import load_config
@@ -479,7 +480,7 @@ def test_td3_at_16x_keeps_every_frame_short_even_when_an_episode_ends(tmp_path):
         start = time.perf_counter()
         window.update(1 / 60)
         longest = max(longest, time.perf_counter() - start)
-        spanned += window.race.session.finishing  # a frame ended with updates still owed
+        spanned += window.race.session.owed > 0  # a frame ended with updates still owed
     assert len(window.race.session.history) >= 2  # episodes ended, their updates owed and done
     assert spanned >= 10  # the owed updates ran over many frames, not in one
     # (all at once, one frame took 456 ms here; a slice at a time, 15 ms, 86 ms on a busy

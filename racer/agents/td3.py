@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import time
 import warnings
 from pathlib import Path
 
@@ -84,6 +85,7 @@ class TD3Brain(Brain):
         self.reward = Reward(config.reward, config.crash_penalty, self.params.top_speed)
         self._last: np.ndarray | None = None
         self._episode_updates = 0
+        self._rate_mark, self._rate = (time.perf_counter(), 0), 0.0  # phase()'s updates/s
 
     def start(self, world) -> None:
         self.world = world
@@ -125,12 +127,25 @@ class TD3Brain(Brain):
     def finishing(self, world):
         """The updates the episode still owes (at least ``min_episode_updates`` an episode),
         one a piece, then the row's values."""
-        if self._can_learn():
-            for _ in range(self.config.min_episode_updates - self._episode_updates):
-                self.learner.update()
-                yield
+        values, owed = self.finish_later(world)
+        yield from owed
+        return values
+
+    def finish_later(self, world):
+        """The row's values now, and the updates the episode still owes, one a piece: what
+        finishing() does in that order, split for the window, whose next episode drives
+        while they run (its row counts them as done)."""
+        owed = (self.config.min_episode_updates - self._episode_updates
+                if self._can_learn() else 0)
         self.episode += 1
-        return {"transitions": self.transitions, "updates": self.learner.critic_updates}
+        values = {"transitions": self.transitions,
+                  "updates": self.learner.critic_updates + max(owed, 0)}
+        return values, self._owed_updates(owed)
+
+    def _owed_updates(self, n: int):
+        for _ in range(n):
+            self.learner.update()
+            yield
 
     def state(self) -> dict[str, np.ndarray]:
         """The whole checkpoint (see the module's docstring), as arrays for np.savez."""
@@ -155,8 +170,34 @@ class TD3Brain(Brain):
         return ActorBrain(self.learner.actor.copy(), self.params)
 
     def status(self) -> list[str]:
-        return [f"replay {len(self.learner.memory):,} transitions, "
+        """The HUD's lines: the phase (warm-up: random actions; learning: updates a wall
+        second, over the last second or more of calls), then the replay memory."""
+        return [self.phase(), f"replay {len(self.learner.memory):,} transitions, "
                 f"{self.learner.critic_updates:,} updates"]
+
+    def phase(self) -> str:
+        """Which phase TD3 is in, in words: "warm-up: random actions (840 of 2,000
+        transitions)", with ", learning: N updates/s" once updates have begun; then
+        "learning: N updates/s" while the actor drives, with exploration noise."""
+        now, updates = time.perf_counter(), self.learner.critic_updates
+        at, before = self._rate_mark
+        if now - at >= 1.0:
+            self._rate = (updates - before) / (now - at)
+            self._rate_mark = (now, updates)
+        learning = f"learning: {self._rate:,.0f} updates/s"
+        if self.transitions < self.config.warmup:
+            return (f"phase: warm-up: random actions ({self.transitions:,} of "
+                    f"{self.config.warmup:,} transitions)"
+                    + (f", {learning}" if self._can_learn() else ", no updates yet"))
+        return f"phase: {learning}"
+
+    @property
+    def action_label(self) -> str:
+        """What the cars' actions are, for the HUD: the actor's output is the network
+        panel's, not these."""
+        if self.transitions < self.config.warmup:
+            return "random action (warm-up)"
+        return "action with exploration noise"
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """model.pt: the actor (what eval and play drive with), the critics, targets,

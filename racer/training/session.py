@@ -11,6 +11,7 @@ tests on tracks that training never saw.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -24,7 +25,8 @@ from racer.world import EPISODE_TICKS, World
 
 TRAIN_SEED_BASE = 2**30
 FINISH_SLICE = 0.004
-"""Seconds of a brain's finishing work (TD3's owed updates) one tick() call does at most."""
+"""Seconds of a brain's finishing work (TD3's owed updates) one tick() call does at most
+(a Session that does not defer its learning)."""
 COLUMNS = ("index", "max", "mean", "alive", "wall_s", "car_steps", "track_seed")
 """History columns every run has; a brain may add its own after them."""
 VALIDATION_COLUMN = "val_mean"
@@ -56,6 +58,14 @@ class Session:
     round's cars (``World.track_view``): the same rows and models as rounds one after
     another, in fewer ticks. Headless training turns it on; the window, which shows one
     track at a time (``world``, ``round``), leaves it off.
+
+    defer_learning: the window's schedule. Headless (off), a round that ends does the
+    brain's work on it (TD3's owed updates) before the next begins: the reproducible order
+    ``racer train`` keeps. On, the round's row is written at once (``Brain.finish_later``:
+    its values count the work as done), the next round begins on the next tick with the
+    current model, and the work waits for ``learn(seconds)``, which the window calls with
+    each frame's spare time: the car never stops for it. The same updates, interleaved with
+    the next episode's own.
     """
 
     def __init__(self, brain: Brain, seed: int = 0, *, track: Track | None = None,
@@ -88,6 +98,9 @@ class Session:
         """Round of the current generation: a brain may race several tracks per generation."""
         self._rounds: list[dict] = []
         self._finishing = None  # the brain's finishing() of a round that ended, in pieces
+        self.defer_learning = False
+        """Whether a round's finishing work waits for learn() (the window; see above)."""
+        self._owed: deque = deque()  # defer_learning: ended rounds' work, oldest first
         self._wall_s = 0.0  # the generation's, over its rounds finished
         self._car_steps = 0
         self._round_steps = 0  # the round's (a restarted round's are dropped)
@@ -151,8 +164,33 @@ class Session:
             return None
         if self.parallel:
             return self._end(self._finish_rounds())
+        if self.defer_learning:
+            extra, work = self.brain.finish_later(self.world)
+            self._owed.append(work)
+            return self._end(self._record_round(self.world, extra))
         self._finishing = self.brain.finishing(self.world)
         return self._finish_some()
+
+    @property
+    def owed(self) -> int:
+        """defer_learning: the rounds whose finishing work learn() has not yet done."""
+        return len(self._owed)
+
+    def learn(self, seconds: float) -> bool:
+        """defer_learning: do the owed finishing work of ended rounds, oldest first, for
+        about ``seconds`` (at least one piece when any is owed). Whether any is left."""
+        deadline = time.perf_counter() + seconds
+        while self._owed:
+            if next(self._owed[0], _DONE) is _DONE:
+                self._owed.popleft()
+            elif time.perf_counter() >= deadline:
+                break
+        return bool(self._owed)
+
+    def settle(self) -> None:
+        """Do every owed piece of finishing work now (before a save)."""
+        while self._owed:
+            self.learn(60.0)
 
     @property
     def finishing(self) -> bool:
@@ -249,6 +287,10 @@ class Session:
         self.history.append(row)
         self.index += 1
         return row
+
+
+_DONE = object()
+"""next()'s default: the owed work ran out."""
 
 
 def _repeated(params, k: int):

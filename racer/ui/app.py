@@ -214,13 +214,21 @@ class App(pyglet.window.Window):
     # ------------------------------------------------------------------ headless
 
     def run_frames(self, ticks: int | None = None, frames: int | None = None,
-                   fps: float = 60.0, on_frame: Callable[[], None] | None = None) -> dict:
+                   fps: float = 60.0, on_frame: Callable[[], None] | None = None,
+                   real_time: bool = False) -> dict:
         """Drive the window without an event loop: frames of 1/fps simulated seconds until
-        the race has run ``ticks`` ticks or ``frames`` frames; returns what it measured."""
+        the race has run ``ticks`` ticks or ``frames`` frames; returns what it measured.
+        real_time: frames as the event loop runs them instead, at most fps a wall second,
+        each of the wall time since the last (so --speed 1 is the wall clock's)."""
         dt, race = 1.0 / fps, self.race
         start, count = time.perf_counter(), 0
+        last = start - dt
         while (ticks is None or race.ticks_run < ticks) and (frames is None or count < frames):
             self.dispatch_events()  # the queued input events, as the event loop would
+            if real_time:
+                time.sleep(max(0.0, last + 1.0 / fps - time.perf_counter()))
+                now = time.perf_counter()
+                dt, last = now - last, now
             self.update(dt)
             self.switch_to()
             self.on_draw()

@@ -11,8 +11,10 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
            final: bool = False,
            ticks: int | None = None, screenshot: str | None = None,
            debug: bool = False) -> dict | None:
-    """Open the app. Headless: run ``ticks`` ticks (or draw the picker once), save the
-    screenshot, return the measured frames; else run the event loop until the window
+    """Open the app. Headless: run ``ticks`` ticks (or draw the picker once) in frames of
+    the wall clock's time, as the event loop's (``--speed 1`` is real time), save the
+    screenshot, return the measured frames (a brain that learns by TD3 or DDPG: the
+    episodes ended and the updates done); else run the event loop until the window
     closes."""
     if screenshot is not None:
         shot = Path(screenshot)
@@ -33,7 +35,12 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
     app.race.debug = debug
     if headless:
         racing = app.page is app.race
-        result = app.run_frames(ticks=ticks if racing else None, frames=None if racing else 1)
+        result = app.run_frames(ticks=ticks if racing else None, frames=None if racing else 1,
+                                real_time=racing)
+        learner = getattr(app.race.session.brain, "learner", None) if app.race.run else None
+        if learner is not None:  # TD3, DDPG: how far it learned while it drove
+            result["episodes"] = len(app.race.session.history)
+            result["updates"] = learner.critic_updates
         if screenshot is not None:
             app.screenshot(screenshot)
             result["screenshot"] = screenshot

@@ -32,7 +32,7 @@ from racer.race.race import RaceRecord, results_table
 from racer.track import generate_track
 from racer.training import Session
 from racer.ui.keys import KEYMAP
-from racer.ui.pace import SPEEDS, Pacer, speed_text
+from racer.ui.pace import FRAME_BUDGET, SPEEDS, Pacer, speed_text
 from racer.ui.panels.hud import race_status
 from racer.ui.panels.minimap import fit_track
 from racer.ui.panels.race_panels import RacePanels
@@ -50,6 +50,9 @@ KeyStateHandler, which the car reads."""
 WAITING_KEYS = {key.ESCAPE, key.F1, key.R}
 """The keys that keep their KEYMAP meaning while a race waits for a key."""
 MAX_SEED_DIGITS = 10
+LEARN_MIN_S = 0.004
+"""Seconds of owed learning (TD3's updates after a crash) a frame does at least, however
+busy its ticks: up to FRAME_BUDGET with them, so at 1x nearly all of it (Session.learn)."""
 COUNTDOWN = 3.0
 """Seconds of "3, 2, 1" before a race of several drivers starts."""
 
@@ -123,6 +126,7 @@ class RacePage:
         self.countdown, self._dirty_status = 0.0, True
         car = getattr(run.session.brain, "keyboard_car", 0) if run.kind.keyboard else None
         self.ghost = GhostRecorder(car) if car is not None else None
+        run.session.defer_learning = True  # owed updates in spare time: the car drives on
         if not run.session.begun:
             run.session.begin()
             self.race_begins()
@@ -142,11 +146,15 @@ class RacePage:
     # ------------------------------------------------------------------ the loop
 
     def update(self, dt: float) -> None:
-        """One frame: the ticks due (none while paused or waiting), then the camera."""
+        """One frame: the ticks due (none while paused or waiting), the learning owed in
+        the frame's time left (Session.learn), then the camera."""
         if self.countdown > 0 and not self.paused:
             self._count_down(dt)
+        start = time.perf_counter()
         self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
                          paused=self.paused or bool(self.waiting) or self.countdown > 0)
+        if self.session.owed and not self.paused:
+            self.session.learn(max(LEARN_MIN_S, FRAME_BUDGET - (time.perf_counter() - start)))
         world = self.session.world
         if self.follow_leader:
             self.selected = world.leader
@@ -157,9 +165,6 @@ class RacePage:
         if self.waiting:
             return
         session = self.session
-        if session.finishing:  # the round has ended: the brain's work on it, a slice
-            session.tick()
-            return
         if not session.begun:
             session.begin()
             self.race_begins()

@@ -54,7 +54,10 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
     lines.append(f"car {selected + 1}: {state}{plural(score, 'checkpoint')} on this track, "
                  f"lap {int(laps(score, k)) + 1}, {world.speed[selected]:.1f} px/tick")
     lines.append(f"{speed}   {fps:.0f} fps")
-    lines.extend(brain.status())
+    lines.extend(brain.status())  # TD3, DDPG: the phase (warm-up, learning) first
+    if getattr(session, "owed", 0):
+        lines.append(f"updates owed by {plural(session.owed, 'ended episode')}: done in "
+                     "each frame's spare time")
     if debug:
         obs = world.observe()[selected]
         lines.append("inputs: " + "  ".join(f"{n} {v:.2f}" for n, v in
@@ -64,7 +67,8 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
                      + f"  speed {obs[5]:.2f} of max")
         if session.last_actions is not None:
             steer, throttle = session.last_actions[selected]
-            lines.append(f"outputs: steer {steer:+.2f} (+ left), throttle {throttle:.2f}")
+            what = getattr(brain, "action_label", "outputs")  # TD3: not the actor's output
+            lines.append(f"{what}: steer {steer:+.2f} (+ left), throttle {throttle:.2f}")
     if run_dir is not None:
         lines.append(f"run dir {run_dir}")
     return lines

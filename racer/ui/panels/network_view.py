@@ -310,7 +310,7 @@ class NetworkPanel:
             self._connections(view)
             for k, value in enumerate(view.activations[0][:len(INPUTS)]):
                 self._text(f"input{k}", f"{INPUTS[k]} {float(value):.2f}")
-            self._gauges(*view.outputs)
+            self._gauges(*view.outputs, actor=view.output_activation == "tanh")
             if has_q:
                 self._chart(q_history)
         if built:
@@ -375,14 +375,15 @@ class NetworkPanel:
         _write(self._lines, "position", tris.astype(np.float32))
         _write(self._lines, "colors", np.repeat(self.line_colours, 6, axis=0))
 
-    def _gauges(self, steer: float, throttle: float) -> None:
+    def _gauges(self, steer: float, throttle: float, actor: bool = False) -> None:
+        """``actor``: TD3's, whose output is not the car's action (the HUD's, with noise)."""
         gx, gw = self._gauge_box
         steer, throttle = float(np.clip(steer, -1, 1)), float(np.clip(throttle, 0, 1))
         self.gauges = {"steer": steer, "throttle": throttle}
         half = abs(steer) * gw / 2  # left (positive) fills from the centre leftwards
         self._steer.x, self._steer.width = gx + gw / 2 - (half if steer > 0 else 0), half
         self._throttle.width = throttle * gw
-        self._text("steer", f"steer {steer:+.2f}")
+        self._text("steer", ("actor output: " if actor else "") + f"steer {steer:+.2f}")
         self._text("throttle", f"throttle {throttle:.2f}")
 
     def _chart(self, q_history: Sequence[tuple[float, float | None]]) -> None:

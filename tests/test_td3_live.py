@@ -1,0 +1,104 @@
+"""TD3 learns while you watch (pyglet's headless mode, the real App, real key events): after
+a crash the next episode drives at once while the updates it owes run in each frame's
+spare time; the HUD names the phase and which action is which; racer play --headless
+--json says how far it learned."""
+
+import json
+import time
+
+import pyglet
+
+pyglet.options["headless"] = True
+
+from pyglet.window import key  # noqa: E402
+
+from racer.cli import main  # noqa: E402
+from racer.config import load_config  # noqa: E402
+from racer.ui.app import SPEEDS, App, AppOptions  # noqa: E402
+
+QUICK = {"learning_starts": 64, "batch_size": 64, "warmup": 64}
+"""Learning from the first crash on (the presets wait for 1,000 transitions, 25 s at 1x)."""
+
+
+def make_app(tmp_path, width=480, height=320, **options) -> App:
+    return App(AppOptions(runs=tmp_path / "runs", width=width, height=height, **options),
+               visible=False)
+
+
+def press(window: App, symbol: int) -> None:
+    window.dispatch_event("on_key_press", symbol, 0)
+    window.dispatch_event("on_key_release", symbol, 0)
+    window.dispatch_events()
+
+
+def test_td3_at_1x_drives_on_while_the_owed_updates_run(tmp_path):
+    """Each crash leaves ~940 updates owed (min_episode_updates 1000, about 1.5 ms each:
+    seconds of work); done a slice a tick, as before, the car stood still for 46 to 67 s.
+    Now the car never stands still for a second of the page's own work (its ticks and
+    learning: a frame's drawing is the panels' and the GL's, slow here on a software
+    renderer) and the updates grow while it drives."""
+    config = load_config("td3").with_overrides("td3", **QUICK)
+    window = make_app(tmp_path, brain="td3", config=config)
+    assert window.race.speed_index == SPEEDS.index(1)
+    race, learner = window.race, window.race.session.brain.learner
+    still, longest, owed_frames, updates_while_moving = 0.0, 0.0, 0, 0
+    last = None
+
+    def frame() -> None:
+        nonlocal still, longest, owed_frames, updates_while_moving, last
+        world = race.session.world
+        pose = (len(race.session.races), world.tick, float(world.x[0]), float(world.y[0]))
+        if pose != last:
+            longest, still = max(longest, still), 0.0
+        owed_frames += race.session.owed > 0
+        last = pose
+
+    def update(dt: float) -> None:  # what the page does a frame, timed
+        nonlocal still, updates_while_moving
+        before, start = learner.critic_updates, time.perf_counter()
+        page_update(dt)
+        still += time.perf_counter() - start
+        moved = race.session.world.tick != (last[1] if last else -1)
+        updates_while_moving += (learner.critic_updates - before) * moved
+
+    page_update, race.update = race.update, update
+    started = time.perf_counter()
+    while len(race.session.history) < 3 and time.perf_counter() - started < 60:
+        window.run_frames(frames=20, real_time=True, on_frame=frame)
+    assert len(race.session.history) >= 3  # crashes, each owing its updates
+    assert owed_frames >= 10  # the owed updates ran over many frames, the car driving
+    assert updates_while_moving >= 100  # (267 here, on a loaded machine, 2 cores for 3 jobs)
+    assert max(longest, still) < 1.0
+    window.close()
+
+
+def test_td3_s_hud_names_the_phase_and_the_noisy_action(tmp_path):
+    config = load_config("td3").with_overrides("td3", learning_starts=64, batch_size=64,
+                                               warmup=200)
+    window = make_app(tmp_path, width=1280, height=720, brain="td3", config=config)
+    press(window, key.D)  # the debug view: the inputs and the car's action
+    brain, hud = window.race.session.brain, window.race.panels.hud
+    window.race.speed_index = SPEEDS.index(16)
+    window.run_frames(frames=20)
+    assert "phase: warm-up: random actions" in hud.text
+    assert "random action (warm-up): steer" in hud.text
+    while brain.transitions < 200:
+        window.run_frames(frames=10)
+    window.run_frames(frames=30, real_time=True)  # the HUD's words 10 times a second
+    assert "phase: learning: " in hud.text and " updates/s" in hud.text
+    assert "action with exploration noise: steer" in hud.text
+    press(window, key.V)  # the network panel: the actor's output, without the noise
+    window.run_frames(frames=10)
+    assert window.race.panels.network.texts["steer"].startswith("actor output: steer ")
+    window.close()
+
+
+def test_play_headless_td3_says_its_episodes_updates_and_real_time_factor(tmp_path, capsys):
+    config = tmp_path / "quick.toml"
+    config.write_text("[td3]\n" + "".join(f"{k} = {v}\n" for k, v in QUICK.items()))
+    assert main(["play", "--headless", "--brain", "td3", "--config", str(config), "--ticks",
+                 "200", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["ticks"] >= 200 and result["episodes"] >= 1 and result["updates"] > 0
+    # 200 ticks at 1x in frames of the wall clock: about 5 s of it
+    assert 0.2 < result["real_time_factor"] <= 1.2 and result["wall_s"] >= 200 / 40 * 0.8
