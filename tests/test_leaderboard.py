@@ -124,6 +124,8 @@ def test_text_scales_and_relays_out_only_when_it_changed(board, monkeypatch):
 
 def test_the_drawn_panel_shows_the_highlight_in_the_selected_row(window, board):
     board.update(ROWS, selected=0, x_right=W - 8, y_top=H - 8)
+    for swatch in board.swatches:  # (car 3's mark, by its number, is yellow too)
+        swatch.visible = False
     window.switch_to()
     window.clear()
     board.draw()

@@ -39,6 +39,7 @@ from racer.ui.pages import Page
 from racer.ui.pages.editor import EditorPage
 from racer.ui.pages.picker import Pick, PickerPage
 from racer.ui.pages.race import RacePage
+from racer.ui.panels.layout import MIN_HEIGHT, MIN_SCALE, MIN_WIDTH
 from racer.ui.panels.overlay import Overlay, ui_scale
 from racer.ui.runs import WindowRun, new_run
 from racer.ui.world.render import ASSETS, load_image
@@ -56,8 +57,10 @@ class App(pyglet.window.Window):
     the picker, by brain name, each to resume where it was."""
 
     def __init__(self, options: AppOptions, visible: bool = True) -> None:
-        super().__init__(options.width, options.height, caption="racer", resizable=True,
-                         visible=visible, vsync=False, config=gl_config())
+        super().__init__(max(options.width, MIN_WIDTH), max(options.height, MIN_HEIGHT),
+                         caption="racer", resizable=True, visible=visible, vsync=False,
+                         config=gl_config())
+        self.set_minimum_size(MIN_WIDTH, MIN_HEIGHT)  # the panels' least room (layout.py)
         self.options = options
         pyglet.gl.glClearColor(0.11, 0.13, 0.15, 1.0)
         if (ASSETS / "icon.png").is_file():
@@ -187,9 +190,10 @@ class App(pyglet.window.Window):
 
     @property
     def ui_scale(self) -> float:
-        """Text and panel scale: 1 at 1280 x 720, with the window's size (overlay.ui_scale)
-        and the screen's pixel ratio (HiDPI)."""
-        return max(0.6, ui_scale(self.width, self.height)) * self.get_pixel_ratio()
+        """Text, panel and world scale: 1 at 1280 x 720, with the window's size
+        (overlay.ui_scale; never under layout.MIN_SCALE, where text stays readable) and the
+        screen's pixel ratio (HiDPI)."""
+        return max(MIN_SCALE, ui_scale(self.width, self.height)) * self.get_pixel_ratio()
 
     def on_draw(self) -> None:
         """The page showing, then the overlay on top, both in window px."""

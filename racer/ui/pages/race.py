@@ -192,11 +192,12 @@ class RacePage:
         """The world through the camera (unless the training view skips it), then the
         panels in window px."""
         world = self.session.world
+        self.camera.screen = scale  # a bigger window: the same track, larger
         if not self.training_view:
             self.app.view = self.camera.view(width, height)
             ghost = self.ghost.pose(world) if self.ghost is not None else None
-            self.scene.draw(world, self.selected, self.labels, self.debug, self.camera.zoom,
-                            ghost)
+            self.scene.draw(world, self.selected, self.labels, self.debug,
+                            self.camera.magnification, ghost, scale=scale)
             self.app.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
@@ -207,8 +208,9 @@ class RacePage:
     def status_lines(self) -> list[str]:
         speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
         return race_status(self.kind.title, self.kind.unit, self.session, self.selected,
-                           speed, self.pacer.fps, self.paused, self.debug, self.run_dir,
-                           self.model)
+                           speed, self.pacer.fps, self.paused,
+                           self.debug and not self.panels.show_network,  # (it shows them)
+                           self.run_dir, self.model)
 
     def standings(self) -> list[dict]:
         """The leaderboard's rows (RacePanels.standings)."""
@@ -302,8 +304,10 @@ class RacePage:
 
     def fit_whole_track(self) -> None:
         self.camera.free = True
-        self.camera.x, self.camera.y, self.camera.zoom = fit_track(
-            self.session.world.track, self.app.width, self.app.height)
+        x, y, magnification = fit_track(self.session.world.track, self.app.width,
+                                        self.app.height)
+        self.camera.x, self.camera.y = x, y
+        self.camera.zoom = magnification / self.camera.screen
 
     def slower(self) -> None:
         self.speed_index = max(0, self.speed_index - 1)

@@ -15,6 +15,7 @@ import pyglet
 from pyglet import shapes
 
 from racer.training.history import WINDOW, moving_average
+from racer.ui.panels.layout import readable
 
 MAX_POINTS = 200  # rows shown: the newest ones
 PANEL = (20, 24, 28, 190)
@@ -138,7 +139,7 @@ class LiveChart:
 
     def _label(self, text: str, x: float, y: float, size: float, color=TEXT,
                **kwargs) -> pyglet.text.Label:
-        label = pyglet.text.Label(text, x=x, y=y, font_size=size, color=color,
+        label = pyglet.text.Label(text, x=x, y=y, font_size=readable(size), color=color,
                                   batch=self.batch, group=self._groups[4], **kwargs)
         self._items.append(label)
         return label

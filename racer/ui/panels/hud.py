@@ -11,11 +11,18 @@ import pyglet
 from pyglet import shapes
 
 from racer.car.score import laps
+from racer.ui.panels.layout import readable
 from racer.world import TICKS_PER_SECOND
 
 PANEL = (20, 24, 28, 190)
 TEXT = (235, 238, 240, 255)
 FONT_SIZE, WIDTH = 10.5, 450
+LINES_PER_FRAME = 2
+"""The most changed lines laid out again in one frame (a line's relayout costs about a
+millisecond on a software renderer; the rest follow in the next frames)."""
+HEADLINE_SIZE = 21.0
+"""The headline's points at scale 1: twice the lines'."""
+HEADLINE = (255, 226, 120, 255)
 INPUT_NAMES = ("left", "front-left", "front", "front-right", "right")
 """The five rays, left to right, as the debug lines name them."""
 
@@ -79,20 +86,25 @@ def _num(value: float) -> str:
 
 
 class Hud:
-    """A line a label: a frame relays out only the lines that changed (the clock's, the
-    speed's), not the whole block (a multi-line label's wrap costs milliseconds)."""
+    """A big headline (``headline``: the generation and best score, for a viewer across the
+    room), then a line a label: a frame relays out only the lines that changed (the
+    clock's, the speed's), not the whole block (a multi-line label's wrap costs
+    milliseconds)."""
 
     def __init__(self) -> None:
         self.batch = pyglet.graphics.Batch()
         self._back, self._front = pyglet.graphics.Group(0), pyglet.graphics.Group(1)
         self.panel = shapes.Rectangle(8, 8, WIDTH, 10, color=PANEL, batch=self.batch,
                                       group=self._back)
+        self.headline = pyglet.text.Label("", font_size=HEADLINE_SIZE, weight="bold",
+                                          anchor_y="top", color=HEADLINE, batch=self.batch,
+                                          group=self._front)
         self.lines: list[pyglet.text.Label] = []
         """One label a line, a pool: those past the current lines are hidden."""
         self.message = pyglet.text.Label("", font_size=12, x=0, y=0, anchor_x="center",
                                          color=(255, 235, 140, 255), batch=self.batch,
                                          group=self._front)
-        self._shown, self._scale = 0, 0.0
+        self._shown, self._scale, self._turn = 0, 0.0, 0
 
     @property
     def text(self) -> str:
@@ -101,17 +113,33 @@ class Hud:
 
     @property
     def font_size(self) -> float:
-        return FONT_SIZE * self._scale
+        return readable(FONT_SIZE * self._scale)
 
     def update(self, lines: list[str], message: str, width: int, height: int,
-               scale: float = 1.0) -> None:
+               scale: float = 1.0, headline: str = "") -> None:
+        font = readable(FONT_SIZE * scale)
         while len(self.lines) < len(lines):
-            self.lines.append(pyglet.text.Label("", font_size=FONT_SIZE * scale,
-                                                anchor_y="top", color=TEXT,
-                                                batch=self.batch, group=self._front))
+            self.lines.append(pyglet.text.Label("", font_size=font, anchor_y="top",
+                                                color=TEXT, batch=self.batch,
+                                                group=self._front))
         rescaled, self._scale = scale != self._scale, scale
-        step, pad = 1.45 * FONT_SIZE * scale * 96 / 72, 8 * scale
-        widest = 0.0
+        step, pad = 1.45 * font * 96 / 72, 8 * scale
+        if rescaled:
+            self.headline.font_size = HEADLINE_SIZE * scale
+        if self.headline.text != headline:
+            self.headline.text = headline
+        self.headline.visible = bool(headline)
+        top = height - 8 - pad
+        self.headline.position = (int(8 + pad), int(top), 0)
+        widest = self.headline.content_width if headline else 0.0
+        changed = [i for i, (label, line) in enumerate(zip(self.lines, lines, strict=False))
+                   if label.text != line]
+        changed.sort(key=lambda i: (i - self._turn) % len(lines))  # round the lines in turn
+        turn = set(changed[:LINES_PER_FRAME])
+        if turn:
+            self._turn = changed[:LINES_PER_FRAME][-1] + 1
+        if headline:
+            top -= 1.3 * HEADLINE_SIZE * scale * 96 / 72
         for i, label in enumerate(self.lines):
             shown = i < len(lines)
             if label.visible != shown:
@@ -119,17 +147,17 @@ class Hud:
             if not shown:
                 continue
             if rescaled:
-                label.font_size = FONT_SIZE * scale
-            if label.text != lines[i]:  # relayout only on a change
-                label.text = lines[i]
-            label.position = (int(8 + pad), int(height - 8 - pad - i * step), 0)
+                label.font_size = font
+            if label.text != lines[i] and (i in turn or rescaled or not label.text):
+                label.text = lines[i]  # relayout only on a change, a few lines a frame
+            label.position = (int(8 + pad), int(top - i * step), 0)
             widest = max(widest, label.content_width)
         self._shown = len(lines)
         self.panel.width = max(WIDTH * scale, widest + 2 * pad)
-        self.panel.height = len(lines) * step + 2 * pad
+        self.panel.height = height - 8 - (top - len(lines) * step) + pad
         self.panel.y = height - 8 - self.panel.height
         if rescaled:
-            self.message.font_size = 12 * scale
+            self.message.font_size = readable(12 * scale)
         if self.message.text != message:
             self.message.text = message
         self.message.x, self.message.y = width // 2, int(24 * scale)

@@ -8,6 +8,7 @@ from pyglet import shapes
 
 from racer.ui.panels.hud import TEXT
 from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT
+from racer.ui.world.worldtext import TextClock
 
 FONT_SIZE = 10.0
 """Points at scale 1 (a 1280 x 720 window)."""
@@ -30,6 +31,9 @@ def header(car_width: int = 3) -> str:
 
 
 HEADER = header()
+MARK_AT = COLUMNS[0][1] + 2
+"""Where the car column starts, characters: its colour swatch stands just before the
+car's number (or name), the mark the car carries on the track."""
 PAD, SWATCH = 8.0, 10.0
 """Panel margin and the side of the car's colour swatch beside each row, px at scale 1."""
 
@@ -81,6 +85,7 @@ class Leaderboard:
         self._selected_line = -1
         self._line_height = self._text_width = 0.0
         self._scale = 1.0
+        self._clock = TextClock()
 
     def update(self, rows: list[dict], selected: int, x_right: float, y_top: float,
                scale: float = 1.0, race_best: float | None = None,
@@ -94,7 +99,9 @@ class Leaderboard:
         crashed = tuple(bool(r["crashed"]) for r in rows)
         cars = [int(r["car"]) for r in rows]
         content = (tuple(texts), crashed, tuple(cars), selected, scale)
-        if content != self._content:
+        now = (self._content[3:] != content[3:]  # another car selected, another size,
+               or len(self._content[:1] and self._content[0]) != len(texts))  # more rows
+        if content != self._content and self._clock.due(now):  # 10 a second at most
             self._relayout(texts, crashed, cars, selected, scale)
             self._content, self._placed = content, ()
         if self._placed != (x_right, y_top):
@@ -141,7 +148,7 @@ class Leaderboard:
     def _place(self, x_right: float, y_top: float) -> None:
         s, step = self._scale, self._line_height
         pad, side = PAD * s, SWATCH * s
-        width = self._text_width + 3.5 * pad + side
+        width = self._text_width + 3 * pad
         self.panel.width, self.panel.height = width, self.height
         self.panel.position = (x_right - width, y_top - self.height)
         left = x_right - 1.5 * pad - self._text_width
@@ -149,9 +156,15 @@ class Leaderboard:
             gap = pad if i < self._n_lines - 1 else 1.5 * pad  # the footer stands apart
             # whole px: at a fraction of one, a thin glyph (a "-") can fall between rows
             label.position = (round(left), round(y_top - gap - i * step), 0.0)
+        header = self.lines[0]
+        char = header.content_width / max(1, len(header.text))  # monospace: one a column
         for i, swatch in enumerate(self.swatches[:len(self._cars)]):
+            # the car's mark, as on the car: its colour just before its number
+            text = self.lines[i + 1].text
+            first = len(text) - len(text[MARK_AT:].lstrip(" ")) if MARK_AT < len(text) else 0
             swatch.width = swatch.height = side
-            swatch.position = (left - pad - side, y_top - pad - (i + 1.5) * step - side / 2)
+            swatch.position = (left + first * char - side - 0.25 * char,
+                               y_top - pad - (i + 1.5) * step - side / 2)
         if self._selected_line >= 0:
             self.bar.width, self.bar.height = width - pad, step
             self.bar.position = (x_right - width + pad / 2,

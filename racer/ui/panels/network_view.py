@@ -26,6 +26,7 @@ from pyglet import shapes
 
 from racer.agents.inspect import NetworkView
 from racer.ui.panels.hud import INPUT_NAMES, TEXT
+from racer.ui.panels.layout import readable
 from racer.ui.world.mesh import Mesh, MeshGroup, discs, flat_shader, quads, segments_as_lines
 
 INPUTS = (*INPUT_NAMES, "speed")
@@ -158,7 +159,7 @@ class NetworkPanel:
 
     def _label(self, name: str, x: float, y: float, size: float, colour=TEXT, text: str = "",
                **kw) -> pyglet.text.Label:
-        label = pyglet.text.Label(text, font_size=size, x=x, y=y, color=colour,
+        label = pyglet.text.Label(text, font_size=readable(size), x=x, y=y, color=colour,
                                   batch=self.batch, group=self._groups[6], **kw)
         self._items.append(label)
         self.labels[name], self.texts[name] = label, text

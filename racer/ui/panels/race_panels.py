@@ -8,11 +8,14 @@ from __future__ import annotations
 from collections import deque
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from racer.agents.inspect import lineage, network_of, q_values
 from racer.race.lap_times import standings
 from racer.training.history import WINDOW
 from racer.ui.panels.chart import MAX_POINTS, LiveChart
 from racer.ui.panels.hud import Hud
+from racer.ui.panels.layout import MARGIN, PanelLayout, Rect, free_area, layout_panels
 from racer.ui.panels.leaderboard import Leaderboard
 from racer.ui.panels.minimap import Minimap, view_rect
 from racer.ui.panels.network_view import Q_POINTS, NetworkPanel
@@ -23,11 +26,19 @@ if TYPE_CHECKING:
 LEADERBOARD_ROWS = 8
 CHART_ROWS = MAX_POINTS + WINDOW
 """The newest history rows the chart needs (its 10-point averages look back)."""
-MARGIN = 8
-NETWORK_SIZE = (420, 300)
-"""The network panel's size, px at scale 1."""
 TRAINING_VIEW = ["", "TRAINING VIEW: the track is not drawn, so learning runs faster;",
                  "N shows it again"]
+
+
+def headline(unit: str, session) -> str:
+    """The HUD's big line, for a viewer across the room: the ``unit`` (generation,
+    episode, race) under way and the best score so far (the brain's best column:
+    checkpoints, or a car's mean a track where a brain races several)."""
+    text = f"{unit} {session.index + 1}"
+    if session.history.last is not None:
+        best = float(np.nanmax(session.history.column(session.brain.best_column)))
+        text += f"   best {best:g}" if best.is_integer() else f"   best {best:.1f}"
+    return text
 
 
 class RacePanels:
@@ -41,40 +52,52 @@ class RacePanels:
         """TD3's twin Q values of the selected car, a point a frame that ticked."""
         self._q_for: tuple = ()
         self._q_tick = -1
+        self._free: tuple = ((), (0.0, 0.0))
+        """(the rects, the window's size) and the free area's centre from the window's."""
+        self.layout: PanelLayout | None = None
+        """Where the panels went in the last frame drawn (racer/ui/panels/layout.py)."""
 
     def draw(self, page: RacePage, lines: list[str], width: int, height: int,
              scale: float) -> None:
         """Every panel for the race page's run (its session, selection, lap clocks, camera);
-        ``lines``: the HUD's."""
+        ``lines``: the HUD's. The HUD and the leaderboard are laid out first; the bottom
+        row goes where racer/ui/panels/layout.py finds room (``self.layout``)."""
         world = page.session.world
         if page.training_view:
             lines = lines + TRAINING_VIEW
-        self.hud.update(lines, page.message, width, height, scale)
-        self.hud.draw()
+        self.hud.update(lines, page.message, width, height, scale,
+                        headline(page.kind.unit, page.session))
         race = page.lap_times.race_best
         self.leaderboard.update(self.standings(page), page.selected, width - MARGIN,
                                 height - MARGIN, scale, race[0] if race else None,
                                 page.lap_times.run_best)
+        self.layout = layout = layout_panels(
+            width, height, scale, (self.hud.panel.width, self.hud.panel.height),
+            (self.leaderboard.panel.width, self.leaderboard.height), self.show_network,
+            self.show_minimap)
+        self.hud.draw()
         self.leaderboard.draw()
-        bottom = MARGIN + 40 * scale  # above the message line
-        chart_w, chart_h = 320 * scale, 160 * scale
-        self.chart.update(page.session.history.tail(CHART_ROWS), page.kind.unit,
-                          width - chart_w - MARGIN, bottom, chart_w, chart_h, scale)
-        self.chart.draw()
-        left = MARGIN
-        if self.show_network:
-            self.draw_network(page, left, bottom, scale)
-            left += NETWORK_SIZE[0] * scale + MARGIN
-        if self.show_minimap:
+        if layout.chart is not None:
+            self.chart.update(page.session.history.tail(CHART_ROWS), page.kind.unit,
+                              *layout.chart, scale)
+            self.chart.draw()
+        if layout.network is not None:
+            self.draw_network(page, layout.network, scale)
+        if layout.minimap is not None:
             camera = page.camera
-            self.minimap.update(world, page.selected,
-                                view_rect(camera.x, camera.y, camera.zoom, width, height),
-                                left, bottom, 260 * scale, 160 * scale, scale)
+            self.minimap.update(world, page.selected, view_rect(
+                *camera.window_centre(), camera.magnification, width, height),
+                *layout.minimap, scale)
             self.minimap.draw()
+        rects = tuple(tuple(32 * round(v / 32) for v in r) for r in layout.rects().values())
+        if self._free[0] != (rects, width, height):  # (slow-ish: only when panels move)
+            x, y, w, h = free_area(list(rects), width, height)  # (rounded: no jitter)
+            self._free = ((rects, width, height), (x + w / 2 - width / 2, y + h / 2 - height / 2))
+        page.camera.focus = self._free[1]
 
-    def draw_network(self, page: RacePage, x: float, y: float, scale: float) -> None:
+    def draw_network(self, page: RacePage, rect: Rect, scale: float) -> None:
         """The selected car's network, its inputs and outputs live; TD3's Q values over the
-        last seconds; the EA's parents and fitness so far."""
+        last seconds; the EA's parents and fitness so far; in ``rect``, window px."""
         brain, world, car = page.session.brain, page.session.world, page.selected
         obs = world.observe()[car]
         if self._q_for != (id(brain), car):  # another car or brain: a fresh chart
@@ -85,8 +108,7 @@ class RacePanels:
             if q is not None:
                 self.q_history.append(q)
             self._q_tick = world.tick
-        self.network.update(network_of(brain, car, obs), x, y, NETWORK_SIZE[0] * scale,
-                            NETWORK_SIZE[1] * scale, scale,
+        self.network.update(network_of(brain, car, obs), *rect, scale,
                             title=f"car {car + 1} - {page.kind.title}",
                             q_history=self.q_history, lineage=lineage(brain, car))
         self.network.draw()
@@ -94,13 +116,12 @@ class RacePanels:
     @staticmethod
     def standings(page: RacePage) -> list[dict]:
         """The leaderboard's rows: the leaders and the selected car; in a race of several
-        drivers, with their names."""
-        rows = standings(page.session.world, page.lap_times, top=LEADERBOARD_ROWS,
+        drivers, with their names, in the order of its results (RaceRecord.standings)."""
+        if page.record is not None:  # the results' order: finished cars first, by time
+            return page.record.standings(page.session.world, top=LEADERBOARD_ROWS,
+                                         also=page.selected)
+        return standings(page.session.world, page.lap_times, top=LEADERBOARD_ROWS,
                          also=page.selected)
-        if page.record is not None:
-            for row in rows:
-                row["name"] = page.record.names[row["car"]]
-        return rows
 
     def map_click(self, x: float, y: float) -> tuple[float, float] | None:
         """The world point under a click on the minimap, if it shows and was hit."""

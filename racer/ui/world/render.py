@@ -30,6 +30,7 @@ import numpy as np
 import pyglet
 
 from racer.car.params import CAR_RADIUS, CHECKPOINT_RADIUS, RAY_ENDS
+from racer.ui.panels.layout import readable
 from racer.ui.world.mesh import (
     Colour,
     DynamicMesh,
@@ -214,7 +215,10 @@ class CarsView:
     LABEL_OFFSET = 52.0
     """Height of a label's baseline above its car's centre, world px (clear of the ring)."""
     LABEL_FONT = 12.0
-    """Size of a label, points on screen, whatever the zoom."""
+    """Size of a label, points on screen at scale 1, whatever the zoom."""
+    NUMBER_FONT = 8.0
+    """Size of the number on each car (``numbers``), points at scale 1: the car's mark is
+    its colour and this number, as the leaderboard shows it."""
 
     def __init__(self, n_cars: int) -> None:
         self.n_cars = n_cars
@@ -235,15 +239,24 @@ class CarsView:
         self._ring = DynamicMesh(halo, self.batch, ring_group)
         self._ring.set(self._ring_shape + 1e9)  # out of sight until a car is selected
         self.labels: dict[int, WorldText] = {}  # car -> its label, made once, on first use
+        self.numbers: list[WorldText] = []
+        """Car i's number, i + 1, on its roof (made on the first update with numbers)."""
+        self._number_shown = np.zeros(n_cars, dtype=bool)
+        self._scale = 1.0
         self._state = np.full((4, n_cars), np.nan)  # x, y, angle, alive as last drawn
 
     def update(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray, alive: np.ndarray,
                selected: int | None = None, labels: dict[int, str] | list[str] | None = None,
-               *, zoom: float = 1.0) -> None:
+               *, zoom: float = 1.0, scale: float = 1.0, numbers: bool = False,
+               avoid: np.ndarray | None = None) -> None:
         """Move the sprites to the cars: ``x, y`` px, ``angle`` degrees CCW, ``alive`` bool,
         each ``(N,)``; ring car ``selected``. ``labels``: car -> text, highest priority
         first (a list: car i -> ``labels[i]``), each shown unless its box at ``zoom`` (window
-        px per world px) overlaps one before it. Only sprites whose state changed move."""
+        px per world px) overlaps one before it. ``numbers``: each car's number on it (the
+        selected car's, then the live cars', shown where they do not overlap). Text is
+        ``scale`` times its size at 1280 x 720 (never under layout.MIN_PT); ``avoid``: boxes
+        (B, 4) of centre x, y, width, height, world px, that labels and numbers keep clear
+        of (the debug view's readings). Only sprites whose state changed move."""
         new = np.stack([np.asarray(x, float), np.asarray(y, float),
                         np.asarray(angle, float), np.asarray(alive, float)])
         if new.shape != (4, self.n_cars):
@@ -264,20 +277,63 @@ class CarsView:
             self._ring.set(self._ring_shape + 1e9)
         if isinstance(labels, list | tuple):
             labels = dict(enumerate(labels))
-        self._update_labels(new, labels or {}, zoom)
+        if scale != self._scale:  # a new window size: every text at its new size
+            self._scale = scale
+            for text in self.labels.values():
+                text.font_size = readable(self.LABEL_FONT * scale)
+            for text in self.numbers:
+                text.font_size = readable(self.NUMBER_FONT * scale)
+        avoid = np.zeros((0, 4)) if avoid is None else np.asarray(avoid, dtype=float)
+        if numbers:
+            self._update_numbers(new, changed, selected, zoom, avoid)
+        elif self.numbers:
+            self._set_numbers_shown(np.zeros(self.n_cars, dtype=bool))
+        self._update_labels(new, labels or {}, zoom, avoid)
 
-    def _update_labels(self, state: np.ndarray, labels: dict[int, str], zoom: float) -> None:
+    def _update_numbers(self, state: np.ndarray, changed: np.ndarray, selected: int | None,
+                        zoom: float, avoid: np.ndarray) -> None:
+        if not self.numbers:
+            font = readable(self.NUMBER_FONT * self._scale)
+            self.numbers = [WorldText(self.batch, 4, font_size=font, weight="bold",
+                                      anchor_x="center", anchor_y="center")
+                            for _ in range(self.n_cars)]
+            for i, text in enumerate(self.numbers):
+                text.set(str(i + 1), float(state[0, i]), float(state[1, i]), zoom)
+            changed = np.arange(self.n_cars)
+            self._number_shown = np.ones(self.n_cars, dtype=bool)
+        for i in changed.tolist():
+            self.numbers[i].move(float(state[0, i]), float(state[1, i]), zoom)
+        # the selected car first, then the live cars, then the crashed: who shows on a pile
+        order = np.lexsort((np.arange(self.n_cars), state[3] == 0))
+        if selected is not None and 0 <= selected < self.n_cars:
+            order = np.concatenate([[selected], order[order != selected]])
+        px = readable(self.NUMBER_FONT * self._scale) * PT
+        widths = (np.array([len(str(i + 1)) for i in order]) * 0.62 * px + 2) / zoom
+        shown = np.zeros(self.n_cars, dtype=bool)
+        shown[order] = declutter_around(avoid, state[0, order], state[1, order], widths,
+                                        np.full(self.n_cars, (0.75 * px + 2) / zoom))
+        self._set_numbers_shown(shown)
+
+    def _set_numbers_shown(self, shown: np.ndarray) -> None:
+        for i in np.flatnonzero(shown != self._number_shown).tolist():
+            self.numbers[i].show(bool(shown[i]))
+        self._number_shown = shown
+
+    def _update_labels(self, state: np.ndarray, labels: dict[int, str], zoom: float,
+                       avoid: np.ndarray) -> None:
         cars = [i for i, text in labels.items() if 0 <= i < self.n_cars and text]
-        px = self.LABEL_FONT * PT
+        px = readable(self.LABEL_FONT * self._scale) * PT
         # Box of a label, world px: bold digits are about 0.62 em wide, 0.75 em tall.
         widths = (np.array([len(labels[i]) for i in cars]) * 0.62 * px + 6) / zoom
         height = (0.75 * px + 4) / zoom
         x, y = state[0, cars], state[1, cars] + self.LABEL_OFFSET + height / 2
-        shown = dict(zip(cars, declutter(x, y, widths, np.full(len(cars), height)).tolist(),
+        shown = dict(zip(cars, declutter_around(avoid, x, y, widths,
+                                                np.full(len(cars), height)).tolist(),
                          strict=True))
         for i in cars:
             if i not in self.labels:
-                self.labels[i] = WorldText(self.batch, 2, font_size=self.LABEL_FONT,
+                self.labels[i] = WorldText(self.batch, 2,
+                                           font_size=readable(self.LABEL_FONT * self._scale),
                                            weight="bold", anchor_x="center")
         for i, text in self.labels.items():
             text.set(labels.get(i, ""), float(state[0, i]),
@@ -289,12 +345,46 @@ class CarsView:
 
     def delete(self) -> None:
         """Free the sprites, labels and ring."""
-        for item in [*self.sprites, *self.labels.values()]:
+        for item in [*self.sprites, *self.labels.values(), *self.numbers]:
             item.delete()
-        self.sprites, self.labels = [], {}
+        self.sprites, self.labels, self.numbers = [], {}, []
         if self._ring is not None:
             self._ring.delete()
             self._ring = None
+
+
+def declutter_around(avoid: np.ndarray, x, y, widths, heights) -> np.ndarray:
+    """:func:`declutter` of the boxes (x, y, widths, heights) with the boxes ``avoid``
+    (B, 4: centre x, y, width, height) shown before them all: which of them show, (L,)."""
+    a = np.asarray(avoid, dtype=float).reshape(-1, 4)
+    shown = declutter(np.concatenate([a[:, 0], x]), np.concatenate([a[:, 1], y]),
+                      np.concatenate([a[:, 2], widths]), np.concatenate([a[:, 3], heights]),
+                      first=len(a))
+    return shown[len(a):]
+
+
+def spread_out(centre: np.ndarray, out: np.ndarray, distance: np.ndarray, texts: list[str],
+               em: float) -> np.ndarray:
+    """The distances from ``centre`` along the unit directions ``out`` (L, 2) at which the
+    texts stand so that no two of their boxes (about 0.62 ``em`` a character by 0.8 ``em``,
+    world px, anchored on the side towards the car) overlap: each, in order, moves outwards
+    until it clears those before it (near a wall the rays are short and their readings
+    would pile up at the car). Returns the distances (L,) and the boxes (L, 4: centre x,
+    y, width, height)."""
+    d = np.array(distance, dtype=float)
+    w = np.array([len(t) for t in texts]) * 0.62 * em + 0.3 * em
+    h = 0.8 * em + 0.2 * em
+    side = np.digitize(out, [-0.4, 0.4]) - 1.0  # -1, 0, 1: the anchor's side, as drawn
+    boxes = []
+    for i in range(len(d)):
+        for _ in range(40):
+            cx, cy = centre + out[i] * d[i] + side[i] * np.array([w[i], h]) / 2
+            if not any(abs(cx - bx) < (w[i] + bw) / 2 and abs(cy - by) < h
+                       for bx, by, bw in boxes):
+                break
+            d[i] += 0.25 * h
+        boxes.append((cx, cy, w[i]))
+    return d, np.array([(bx, by, bw, h) for bx, by, bw in boxes])
 
 
 class DebugView:
@@ -309,6 +399,12 @@ class DebugView:
     DOT_RADIUS = 8.0
     NEXT_RADIUS = 18.0
     HIT_RADIUS = 8.0
+    FONT = 9.0
+    """The readings' size, points at scale 1."""
+    READINGS_PER_TURN = 3
+    """Readings written anew each time their clock is due (the rest the next time)."""
+    CLEAR = 56.0
+    """The least distance of a reading from its car, window px at scale 1."""
 
     def __init__(self, track: Track) -> None:
         self.batch = pyglet.graphics.Batch()
@@ -340,13 +436,21 @@ class DebugView:
         self._moving = DynamicMesh(moving, self.batch, MeshGroup(program, order=1))
         self._frame = self._shapes.copy()
         self._moving.set(self._frame + 1e9)
-        texts = [WorldText(self.batch, 2, font_size=9, weight="bold") for _ in range(n_rays + 1)]
+        texts = [WorldText(self.batch, 2, font_size=self.FONT, weight="bold")
+                 for _ in range(n_rays + 1)]
         self.tip_labels, self.speed_label = texts[:-1], texts[-1]
-        self._clock, self._car = TextClock(), -1
+        self._clock, self._car, self._scale, self._turn = TextClock(), -1, 1.0, 0
+        self.boxes = np.zeros((0, 4))
+        """The readings' boxes as last placed (centre x, y, width, height, world px)."""
 
-    def update(self, world: World, car: int, *, zoom: float = 1.0) -> None:
+    def update(self, world: World, car: int, *, zoom: float = 1.0, scale: float = 1.0) -> None:
         """Follow car ``car`` of ``world``: its rays and readings (``world.observe()[car]``),
-        its next checkpoint; ``zoom`` (window px per world px) keeps the text clear of both."""
+        its next checkpoint; ``zoom`` (window px per world px) keeps the text clear of both;
+        text ``scale`` times its size at 1280 x 720 (never under layout.MIN_PT)."""
+        if scale != self._scale:
+            self._scale = scale
+            for text in (*self.tip_labels, self.speed_label):
+                text.font_size = readable(self.FONT * scale)
         x, y = float(world.x[car]), float(world.y[car])
         a = math.radians(float(world.angle[car]))
         obs = world.observe()[car]
@@ -370,11 +474,21 @@ class DebugView:
         out = np.vstack([unit(hits - centre), -forward])
         reach = np.append(np.hypot(*(hits - centre).T) + self.HIT_RADIUS + 3 / zoom,
                           CarsView.RING_RADIUS + 3 / zoom)
-        at = centre + out * np.maximum(reach, [56 / zoom] * len(readings) + [0])[:, None]
+        clear = self.CLEAR * self._scale / zoom
+        distance = np.maximum(reach, [clear] * len(readings) + [0])
         values = [f"{v:.2f}" for v in readings] + [f"speed {float(obs[-1]):.2f}"]
-        if not self._clock.due(car != self._car):  # 10 a second: a relayout is slow
-            values = [t.label.text or v for t, v in zip([*self.tip_labels, self.speed_label],
-                                                        values, strict=True)]
+        distance, self.boxes = spread_out(centre, out, distance, values,
+                                          readable(self.FONT * self._scale) * PT / zoom)
+        at = centre + out * distance[:, None]
+        texts = [*self.tip_labels, self.speed_label]
+        fresh = car != self._car or not texts[0].label.text
+        if not self._clock.due(fresh):  # 10 a second: a relayout is slow
+            values = [t.label.text or v for t, v in zip(texts, values, strict=True)]
+        elif not fresh:  # and then READINGS_PER_TURN of them, in turn
+            turn = {(self._turn + k) % len(texts) for k in range(self.READINGS_PER_TURN)}
+            self._turn = (self._turn + self.READINGS_PER_TURN) % len(texts)
+            values = [v if i in turn else t.label.text
+                      for i, (t, v) in enumerate(zip(texts, values, strict=True))]
         self._car = car
         side = np.digitize(out, [-0.4, 0.4])  # 0, 1, 2: the text's side towards the car
         for text, value, (lx, ly), (sx, sy) in zip([*self.tip_labels, self.speed_label], values,

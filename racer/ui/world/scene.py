@@ -16,13 +16,14 @@ LABELLED_LEADERS = 3
 
 
 def rank_labels(world: World, selected: int) -> dict[int, str]:
-    """Car -> its rank number ("1" the leader), the selected car first, then the leaders:
-    the order in which CarsView keeps labels that would overlap."""
+    """Car -> its rank ("#1" the leader, as the leaderboard's # column; the car's own
+    number is on its roof), the selected car first, then the leaders: the order in which
+    CarsView keeps labels that would overlap."""
     order = rank(world.score, world.next_checkpoint_distance)
     place = {int(car): i + 1 for i, car in enumerate(order)}
-    labels = {selected: str(place[selected])}
+    labels = {selected: f"#{place[selected]}"}
     for car in order[:LABELLED_LEADERS]:
-        labels.setdefault(int(car), str(place[int(car)]))
+        labels.setdefault(int(car), f"#{place[int(car)]}")
     return labels
 
 
@@ -37,16 +38,23 @@ class RaceScene:
         if (self._track is world.track and self.cars_view is not None
                 and len(self.cars_view.sprites) == world.n_cars):
             return False
+        cars = self.cars_view  # kept for the same number of cars: its labels are made
+        if cars is not None and len(cars.sprites) == world.n_cars:  # once (slow)
+            self.cars_view = None
+        else:
+            cars = CarsView(world.n_cars)
         self.delete()
         self.track_view = TrackDrawing(world.track)
-        self.cars_view = CarsView(world.n_cars)
+        self.cars_view = cars
         self.debug_view = DebugView(world.track)
         self._track = world.track
         return True
 
     def draw(self, world: World, selected: int, labels: bool, debug: bool,
-             zoom: float, ghost=None) -> None:
-        """``ghost``: your best lap's car, (x, y, angle), drawn translucent; or None."""
+             zoom: float, ghost=None, scale: float = 1.0) -> None:
+        """``ghost``: your best lap's car, (x, y, angle), drawn translucent; or None;
+        ``zoom``: window px per world px; ``scale``: the text's (1 at 1280 x 720). Every car
+        carries its number, as the leaderboard shows it."""
         self.sync(world)
         self.track_view.draw()
         if ghost is not None:
@@ -54,11 +62,14 @@ class RaceScene:
                 self.ghost_view = CarsView(1)
             self.ghost_view.update(ghost[:1], ghost[1:2], ghost[2:3], GHOST_ALIVE)
             self.ghost_view.draw()
+        if debug:  # first: the cars' labels keep clear of its readings
+            self.debug_view.update(world, selected, zoom=zoom, scale=scale)
         self.cars_view.update(world.x, world.y, world.angle, world.alive, selected,
-                              rank_labels(world, selected) if labels else None, zoom=zoom)
+                              rank_labels(world, selected) if labels else None, zoom=zoom,
+                              scale=scale, numbers=True,
+                              avoid=self.debug_view.boxes if debug else None)
         self.cars_view.draw()
         if debug:
-            self.debug_view.update(world, selected, zoom=zoom)
             self.debug_view.draw()
 
     def delete(self) -> None:

@@ -50,16 +50,17 @@ def screen_text_shader() -> pyglet.graphics.shader.ShaderProgram:
 
 
 def declutter(x: np.ndarray, y: np.ndarray, widths: np.ndarray,
-              heights: np.ndarray) -> np.ndarray:
+              heights: np.ndarray, first: int = 0) -> np.ndarray:
     """Which of the boxes centred at ``x, y`` of ``widths`` by ``heights`` (all (L,), one
     unit) to show, greedily in the given order: a box shows unless it overlaps one shown
-    before it; the first always shows. Returns (L,) bool."""
+    before it; the first always shows, and so do the ``first`` first ones (boxes to keep
+    clear of). Returns (L,) bool."""
     x, y, w, h = (np.asarray(a, dtype=float) for a in (x, y, widths, heights))
     overlap = ((np.abs(x[:, None] - x[None, :]) < (w[:, None] + w[None, :]) / 2)
                & (np.abs(y[:, None] - y[None, :]) < (h[:, None] + h[None, :]) / 2))
     shown = np.zeros(len(x), dtype=bool)
     for i in range(len(x)):  # sequential by nature: each choice depends on those before
-        shown[i] = not (overlap[i, :i] & shown[:i]).any()
+        shown[i] = i < first or not (overlap[i, :i] & shown[:i]).any()
     return shown
 
 
@@ -87,6 +88,24 @@ class WorldText:
             if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
                 label.anchor_x, label.anchor_y = anchor
             label.position = (x + d, y - d, 0.0)
+
+    def move(self, x: float, y: float, zoom: float = 1.0) -> None:
+        """To world (x, y) px, its text and anchor as they are (no relayout)."""
+        self.shadow.position = (x + 1.5 / zoom, y - 1.5 / zoom, 0.0)
+        self.label.position = (x, y, 0.0)
+
+    def show(self, visible: bool) -> None:
+        self.shadow.visible = self.label.visible = visible
+
+    @property
+    def font_size(self) -> float:
+        return self.label.font_size
+
+    @font_size.setter
+    def font_size(self, points: float) -> None:
+        """A new size: a relayout of both labels (only when it changed)."""
+        if self.label.font_size != points:
+            self.shadow.font_size = self.label.font_size = points
 
     def delete(self) -> None:
         self.shadow.delete()
