@@ -102,3 +102,25 @@ def test_play_headless_td3_says_its_episodes_updates_and_real_time_factor(tmp_pa
     assert result["ticks"] >= 200 and result["episodes"] >= 1 and result["updates"] > 0
     # 200 ticks at 1x in frames of the wall clock: about 5 s of it
     assert 0.2 < result["real_time_factor"] <= 1.2 and result["wall_s"] >= 200 / 40 * 0.8
+
+
+def test_the_window_s_schedule_writes_the_row_at_the_crash_and_owes_its_updates():
+    """defer_learning: the row counts the episode's owed updates as done, the next episode
+    begins on the next tick, and learn() does those updates later, oldest first."""
+    from racer.agents import registry
+    from racer.training import Session
+
+    config = load_config("td3").with_overrides("run", seed=2).with_overrides(
+        "td3", **QUICK, min_episode_updates=300)
+    brain = registry.build(config)
+    session = Session(brain, 2)
+    session.defer_learning = True
+    while not session.owed:
+        session.tick()
+    row, learner = session.history.last, brain.learner
+    assert row["updates"] > learner.critic_updates  # counted, not yet done
+    session.tick()
+    assert session.world.tick == 1  # the next episode drives at once
+    assert session.learn(0.0) and session.owed == 1  # one update, the rest still owed
+    session.settle()
+    assert session.owed == 0 and learner.critic_updates >= row["updates"]

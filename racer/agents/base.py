@@ -61,12 +61,13 @@ class Brain:
         return self.finish(world)
         yield  # a generator, though this one has no pieces
 
-    def finish_later(self, world) -> tuple[dict[str, float] | None, Iterator[None]]:
+    def finish_later(self, world) -> tuple[dict[str, float] | None, Iterator[None] | None]:
         """finish() with its work left to be done later: the values finish() returns, now,
         and the work (TD3: the updates the episode still owes) as an iterator to run out
         whenever there is time, while the next episode already drives (the window's
-        schedule; Session.defer_learning). The values are those the work leaves behind."""
-        return self.finish(world), iter(())
+        schedule; Session.defer_learning), or None for none. The values are those the work
+        leaves behind."""
+        return self.finish(world), None
 
     def driver(self) -> Brain | None:
         """A brain that drives one car with the current model and does not learn (what

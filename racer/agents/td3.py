@@ -128,7 +128,8 @@ class TD3Brain(Brain):
         """The updates the episode still owes (at least ``min_episode_updates`` an episode),
         one a piece, then the row's values."""
         values, owed = self.finish_later(world)
-        yield from owed
+        if owed is not None:
+            yield from owed
         return values
 
     def finish_later(self, world):
@@ -140,7 +141,7 @@ class TD3Brain(Brain):
         self.episode += 1
         values = {"transitions": self.transitions,
                   "updates": self.learner.critic_updates + max(owed, 0)}
-        return values, self._owed_updates(owed)
+        return values, self._owed_updates(owed) if owed > 0 else None
 
     def _owed_updates(self, n: int):
         for _ in range(n):

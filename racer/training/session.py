@@ -166,7 +166,8 @@ class Session:
             return self._end(self._finish_rounds())
         if self.defer_learning:
             extra, work = self.brain.finish_later(self.world)
-            self._owed.append(work)
+            if work is not None:
+                self._owed.append(work)
             return self._end(self._record_round(self.world, extra))
         self._finishing = self.brain.finishing(self.world)
         return self._finish_some()
