@@ -86,7 +86,8 @@ def test_the_six_inputs_are_labelled_with_their_values(panel):
     assert INPUTS == ("left", "front-left", "front", "front-right", "right", "speed")
     inputs = panel.centres[0]
     for label, (cx, cy) in zip(labels, inputs, strict=True):
-        assert label.y == pytest.approx(cy) and label.x < cx  # beside its neuron, left
+        assert label.y == pytest.approx(cy, abs=0.5) and label.x < cx  # (whole px) beside
+        # its neuron, on the left
         assert label.x - label.content_width > BOX[0]  # inside the panel
     assert list(inputs[:, 1]) == sorted(inputs[:, 1], reverse=True)  # left ray on top
 

@@ -159,8 +159,9 @@ class NetworkPanel:
 
     def _label(self, name: str, x: float, y: float, size: float, colour=TEXT, text: str = "",
                **kw) -> pyglet.text.Label:
-        label = pyglet.text.Label(text, font_size=readable(size), x=x, y=y, color=colour,
-                                  batch=self.batch, group=self._groups[6], **kw)
+        # whole px: at a fraction of one, a small font's "." can fall between two rows
+        label = pyglet.text.Label(text, font_size=readable(size), x=round(x), y=round(y),
+                                  color=colour, batch=self.batch, group=self._groups[6], **kw)
         self._items.append(label)
         self.labels[name], self.texts[name] = label, text
         return label

@@ -242,6 +242,7 @@ class CarsView:
         self.numbers: list[WorldText] = []
         """Car i's number, i + 1, on its roof (made on the first update with numbers)."""
         self._number_shown = np.zeros(n_cars, dtype=bool)
+        self._number_clock, self._number_for = TextClock(), None
         self._scale = 1.0
         self._state = np.full((4, n_cars), np.nan)  # x, y, angle, alive as last drawn
 
@@ -303,6 +304,9 @@ class CarsView:
             self._number_shown = np.ones(self.n_cars, dtype=bool)
         for i in changed.tolist():
             self.numbers[i].move(float(state[0, i]), float(state[1, i]), zoom)
+        if not self._number_clock.due(selected != self._number_for):
+            return  # which numbers show: 10 times a second
+        self._number_for = selected
         # the selected car first, then the live cars, then the crashed: who shows on a pile
         order = np.lexsort((np.arange(self.n_cars), state[3] == 0))
         if selected is not None and 0 <= selected < self.n_cars:

@@ -64,6 +64,16 @@ def declutter(x: np.ndarray, y: np.ndarray, widths: np.ndarray,
     return shown
 
 
+_GROUPS: dict[int, pyglet.graphics.Group] = {}
+
+
+def _group(order: int) -> pyglet.graphics.Group:
+    """One parent group an order, shared: pyglet draws the labels of one parent, program
+    and font texture in one call (a group each made 160 draw calls of 40 cars' numbers,
+    a third of a frame)."""
+    return _GROUPS.setdefault(order, pyglet.graphics.Group(order))
+
+
 class WorldText:
     """A label at a world point, its glyphs in window px (:func:`screen_text_shader`), over
     a dark twin 1.5 window px down-right so that it reads on white kerbs and cars too."""
@@ -72,7 +82,7 @@ class WorldText:
                  **style) -> None:
         self.shadow, self.label = (
             pyglet.text.Label("", x=1e9, color=c, batch=batch, program=screen_text_shader(),
-                              group=pyglet.graphics.Group(order + k), **style)
+                              group=_group(order + k), **style)
             for k, c in enumerate([(0, 0, 0, 220), color]))
 
     def set(self, text: str, x: float, y: float, zoom: float = 1.0,
