@@ -58,7 +58,7 @@ def share_near(image: np.ndarray, colour, tolerance: int = 30) -> float:
 @pytest.mark.parametrize("mode", ["ea", "td3", "ddpg", "human", "pursuit"])
 def test_the_app_starts_in_every_mode_and_shows_the_track(tmp_path, mode):
     window = make_app(tmp_path, brain=mode)
-    window.run_frames(frames=20)
+    window.run_frames(ticks=13)  # after the countdown, in the modes that have one
     image = pixels(window)
     assert window.page.name == "race" and window.race.ticks_run > 0
     assert share_near(image, GRASS) > 0.05 and share_near(image, ASPHALT) > 0.05
@@ -247,7 +247,7 @@ def test_only_the_page_showing_takes_the_window_s_events(tmp_path):
 def test_arrows_drive_the_car_in_drive_yourself(tmp_path):
     window = make_app(tmp_path, brain="human")
     hold(window, key.UP)
-    window.run_frames(frames=30)
+    window.run_frames(ticks=20)  # after the countdown's GO
     assert window.race.session.world.speed[0] > 5
     hold(window, key.LEFT)
     angle = window.race.session.world.angle[0]

@@ -287,6 +287,7 @@ def test_each_brain_gets_the_rows_of_its_own_table():
     assert rows["ea"] == ["population", "mutation_rate", "tracks_per_generation", "max_ticks"]
     assert rows["td3"] == rows["ddpg"] == ["cars", "max_ticks"]
     assert rows["human"] == rows["pursuit"] == ["max_ticks"] and rows["watch"] == []
+    assert rows["lineup"] == ["time_limit_s", "grace_s"]
 
 
 # ---------------------------------------------------------------------- runs
@@ -357,3 +358,32 @@ def test_a_picture_is_shrunk_into_the_window_without_the_last_text(window):
     assert overlay.label.text == "" and overlay.visible == "history"
     assert 0 <= panel.x and panel.x + panel.width <= 800
     assert 0 <= panel.y and panel.y + panel.height <= 600
+
+
+# ---------------------------------------------------------------------- the race card
+
+RACE = next(i for i, k in enumerate(registry.BRAINS) if k.races)
+
+
+def test_the_race_card_has_its_time_limit_and_grace_and_the_runs_in_or_out(window, runs):
+    make_run(runs, "td3-ish", rows=5, age_s=30)
+    menu = Menu(config=Config(), runs=runs)
+    menu.selected = RACE
+    assert [s.key for s in menu.rows] == ["time_limit_s", "grace_s"]
+    assert menu.race_models() == [r.path for r in menu.runs[:3]]  # the newest 3 at first
+    menu.key(key.TAB)
+    menu.key(key.LEFT)  # the time limit: one rung less
+    assert menu.pick().overrides == {"race": {"time_limit_s": 120}}
+    for _ in range(3):
+        menu.key(key.DOWN)  # past the grace, onto the second saved run
+    assert menu.race_row == 1
+    menu.key(key.RIGHT)  # out of the race
+    assert menu.race_models() == [menu.runs[0].path, menu.runs[2].path]
+    menu.draw(1280, 720)
+    texts = {n: lab.text for n, lab in menu.labels}
+    assert texts["race run 0"].startswith("[x]  EA g5 s0") and texts["race run 1"].startswith(
+        "[  ]")
+    assert_fits(menu, 800, 600)
+    hit = next(h for h in menu.hits if h.what == "race run" and h.index == 1)
+    menu.click((hit.box[0] + hit.box[2]) / 2, (hit.box[1] + hit.box[3]) / 2)  # in again
+    assert menu.race_models() == [r.path for r in menu.runs]

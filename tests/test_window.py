@@ -360,17 +360,23 @@ def race_window(tmp_path, models=(), human=False, laps=1):
                     race=RaceSetup(tuple(map(str, models)), True, human, laps))
 
 
+def countdown_text(window: App) -> str:
+    window.switch_to()
+    window.on_draw()  # the page draws its countdown
+    return window.race.countdown_label.text
+
+
 def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_path):
     run = trained_run(tmp_path)
     window = race_window(tmp_path, [run], human=True)
-    assert window.race.session.brain.names == ["a", "pursuit", "you"]
-    assert window.overlay.visible == "countdown" and "3" in window.overlay.text
+    assert window.race.session.brain.names == ["EA g2 s0", "pursuit", "you"]
+    assert countdown_text(window) == "3" and window.race.countdown_label.font_size >= 100
     window.run_frames(frames=70)
-    assert window.race.ticks_run == 0 and "2" in window.overlay.text  # no one moves before GO
+    assert window.race.ticks_run == 0 and countdown_text(window) == "2"  # none moves before GO
     window.run_frames(frames=120)
-    assert window.race.ticks_run > 0 and window.overlay.visible == ""
+    assert window.race.ticks_run > 0 and countdown_text(window) in ("GO!", "")
     names = {r["name"] for r in window.race.standings()}
-    assert names == {"a", "pursuit", "you"}
+    assert names == {"EA g2 s0", "pursuit", "you"}
     window.race.speed_index = len(SPEEDS) - 1
     while not window.race.waiting:
         window.run_frames(frames=10)
@@ -378,9 +384,113 @@ def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_
     assert "Race over" in window.overlay.text and "pursuit" in window.overlay.text
     lines = window.overlay.text.splitlines()
     assert lines[3].split()[:2] == ["1", "pursuit"]  # it lapped first
+    record, world = window.race.record, window.race.session.world
+    results = record.results(world)
+    board = window.race.standings()  # the leaderboard agrees with the results
+    assert [(r["rank"], r["name"]) for r in board] == [(x["position"], x["name"])
+                                                       for x in results]
+    winner = record.first_finish  # you stood still: the race ended its grace after the winner
+    assert world.tick - winner == 10 * 40 and world.tick < world.max_ticks
+    assert board[0]["finished"] and not world.alive[1] and world.speed[1] == 0  # parked
     track = window.race.session.world.track
     press(window, key.R)  # again on this track, after a countdown
-    assert window.race.session.world.track is track and window.overlay.visible == "countdown"
+    assert window.race.session.world.track is track and window.race.countdown > 0
+    assert window.overlay.visible == ""
+    window.close()
+
+
+def through_countdown(window: App) -> None:
+    while window.race.countdown > 0:
+        window.run_frames(frames=10)
+
+
+def finish_screen(window: App) -> None:
+    at_max(window)
+    through_countdown(window)
+    while window.race.waiting != "finished":
+        window.run_frames(frames=10)
+
+
+def test_in_a_race_you_drive_the_camera_follows_your_car_and_the_arrows_drive_it(tmp_path):
+    window = race_window(tmp_path, human=True)
+    you = window.race.session.brain.keyboard_car
+    assert window.race.selected == you and not window.race.follow_leader
+    through_countdown(window)
+    window.dispatch_event("on_key_press", key.UP, 0)  # held: accelerates, not the leader
+    window.run_frames(frames=40)
+    world, camera = window.race.session.world, window.race.camera
+    assert world.speed[you] > 5 and window.race.selected == you
+    assert not window.race.follow_leader
+    press(window, key.RIGHT)  # steers; the camera stays on your car
+    window.run_frames(frames=60)
+    assert window.race.selected == you
+    assert (camera.x, camera.y) == pytest.approx((world.x[you], world.y[you]), abs=80)
+    window.close()
+
+
+def test_in_a_race_without_you_the_arrows_choose_the_car_followed(tmp_path):
+    run = trained_run(tmp_path)
+    window = race_window(tmp_path, [run], human=False)
+    press(window, key.RIGHT)
+    assert window.race.selected == 1 and not window.race.follow_leader
+    press(window, key.UP)
+    assert window.race.follow_leader
+    window.close()
+
+
+def test_esc_in_the_countdown_goes_back_to_the_picker(tmp_path):
+    window = race_window(tmp_path, human=True)
+    window.run_frames(frames=30)
+    assert window.race.countdown > 0
+    press(window, key.ESCAPE)
+    assert window.page.name == "picker" and window.overlay.visible == ""
+    window.close()
+
+
+def test_the_finish_screen_s_keys_do_what_it_says(tmp_path):
+    window = race_window(tmp_path)
+    finish_screen(window)
+    assert "Esc: the picker" in window.overlay.text
+    press(window, key.F1)  # the help over it; Esc closes the help: the results again
+    assert window.overlay.visible == "help"
+    press(window, key.ESCAPE)
+    window.run_frames(frames=1)
+    assert window.page.name == "race" and window.overlay.visible == "results"
+    seed = window.race.session.world.track.seed
+    press(window, key.SPACE)  # any key: a new track, after a countdown
+    assert window.race.session.world.track.seed != seed and window.race.countdown > 0
+    assert not window.race.waiting and window.overlay.visible == ""
+    finish_screen(window)
+    press(window, key.ESCAPE)  # Esc: the picker
+    assert window.page.name == "picker" and window.overlay.visible == ""
+    window.close()
+
+
+def test_drive_yourself_counts_down_and_its_clock_starts_at_go(tmp_path):
+    window = make_app(tmp_path, brain="human")
+    assert countdown_text(window) == "3"
+    window.dispatch_event("on_key_press", key.UP, 0)  # a key before GO moves nothing
+    window.run_frames(frames=150)
+    world = window.race.session.world
+    assert world.tick == 0 and window.race.ticks_run == 0 and world.speed[0] == 0
+    window.run_frames(frames=60)  # GO at frame 180: 30 frames, 20 ticks since
+    assert world.tick == window.race.ticks_run == 20
+    window.close()
+
+
+def test_the_speed_is_kept_per_mode_and_a_new_mode_starts_at_1x(tmp_path):
+    names = [k.name for k in registry.BRAINS]
+    window = make_app(tmp_path, brain="pursuit")
+    press(window, key.BRACKETRIGHT)
+    press(window, key.BRACKETRIGHT)
+    assert SPEEDS[window.race.speed_index] == 4
+    press(window, key.ESCAPE)
+    press(window, key._1 + names.index("human"))  # the picker's card: Drive yourself
+    assert window.race.kind.name == "human" and SPEEDS[window.race.speed_index] == 1
+    assert "1x" in " ".join(window.race.status_lines())
+    press(window, key.ESCAPE)
+    press(window, key._1 + names.index("pursuit"))
+    assert window.race.kind.name == "pursuit" and SPEEDS[window.race.speed_index] == 4
     window.close()
 
 
@@ -400,7 +510,7 @@ def test_drive_yourself_races_your_ghost_on_a_track_you_lapped(tmp_path):
                              np.full(50, track.spawn[1]), np.zeros(50)])
     Ghost(poses, 50 / 40).save(track)
     press(window, key.R)  # the same track again: the ghost is there now
-    window.run_frames(frames=30)  # 20 ticks
+    window.run_frames(ticks=20)  # after the countdown
     sprite = window.race.scene.ghost_view.sprites[0]
     assert (sprite.x, sprite.y) == pytest.approx(tuple(poses[19, :2]))
     assert sprite.opacity < 255 or sprite.color[3] < 255  # translucent
@@ -511,4 +621,29 @@ def test_editing_a_track_keeps_a_paused_run_on_its_own_track(tmp_path):
     assert "ea" in window.kept
     press(window, key._1)
     assert window.race.session is session and window.race.session.world.track is track
+    window.close()
+
+
+def test_the_race_card_s_time_limit_and_runs_race_and_a_broken_run_sits_out(tmp_path):
+    trained_run(tmp_path)
+    broken = tmp_path / "runs" / "broken"
+    broken.mkdir()
+    (broken / "model.npz").write_bytes(b"not a model")  # the newest saved run
+    window = make_app(tmp_path)
+    race = next(i for i, k in enumerate(registry.BRAINS) if k.races)
+    for _ in range(race):
+        press(window, key.DOWN)
+    press(window, key.TAB)
+    press(window, key.LEFT)  # the time limit: 135 s -> 120 s
+    press(window, key.ENTER)
+    assert window.page.name == "race" and window.race.kind.races
+    assert window.race.session.world.max_ticks == 120 * 40  # the card's time limit
+    assert window.race.session.brain.names == ["EA g2 s0", "pursuit", "you"]
+    assert "left out 1 saved run" in window.race.message and "broken" in window.race.message
+    press(window, key.ESCAPE)
+    for _ in range(3):
+        press(window, key.DOWN)  # past the grace and the broken run: "a"
+    press(window, key.RIGHT)  # out of the race
+    press(window, key.ENTER)
+    assert window.race.session.brain.names == ["pursuit", "you"]
     window.close()

@@ -107,7 +107,7 @@ class App(pyglet.window.Window):
             return
         try:
             run = new_run(self.options, kind.name, self.read_driving_keys, pick.model,
-                          pick.overrides, [r.path for r in self.picker.runs])
+                          pick.overrides, self.picker.race_models())
         except RacerError as error:
             self.picker.message = str(error)
             self.show(self.picker)

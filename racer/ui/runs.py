@@ -23,9 +23,11 @@ from racer.race.race import RaceRecord, time_limit
 from racer.training import Session
 from racer.training.rundir import RunDir, newest_run
 from racer.ui.options import AppOptions, RaceSetup
+from racer.world import TICKS_PER_SECOND
 
 RACE_MODELS = 3
-"""A race from the picker: the newest saved models it lines up, besides pursuit and you."""
+"""A race from the picker: the newest saved models it lines up, besides pursuit and you,
+where its card chose none."""
 
 
 @dataclass
@@ -97,9 +99,10 @@ def new_run(options: AppOptions, brain: str, read_keys: Callable[[], tuple[float
     """A new run of the registry's ``brain`` built from the window's ``options``, with
     ``overrides`` (the picker's changed settings: {section: {key: value}}). ``read_keys``:
     the keyboard's (steer, throttle) for a car you drive; ``model``: the run directory to
-    watch (None: --load, else the newest in options.runs); ``saved``: the saved runs,
-    newest first, that a race from the picker lines up. RacerError if it cannot be built
-    (a setting Config.check refuses, no model to watch, a model that does not load)."""
+    watch (None: --load, else the newest in options.runs); ``saved``: the saved runs
+    that a race from the picker lines up (its card's choice, Menu.race_models). RacerError
+    if it cannot be built (a setting Config.check refuses, no model to watch, a model that
+    does not load; in a race from the picker, such a model is left out instead)."""
     kind = registry.kind(brain)
     config = options.config
     for section, values in (overrides or {}).items():
@@ -109,17 +112,21 @@ def new_run(options: AppOptions, brain: str, read_keys: Callable[[], tuple[float
     inputs = registry.Inputs(read_keys=read_keys, model=model, final=options.final)
     setup = None
     if kind.races:
-        setup = options.race or RaceSetup(tuple(str(p) for p in saved[:RACE_MODELS]))
-        config = config.with_overrides("run", max_ticks=time_limit(setup.laps))
+        setup = options.race or RaceSetup(tuple(str(p) for p in saved),
+                                          grace_s=config.race.grace_s)
+        ticks = time_limit(setup.laps) if options.race else round(
+            config.race.time_limit_s * TICKS_PER_SECOND)  # the card's time limit
+        config = config.with_overrides("run", max_ticks=ticks)
     config.check()
-    if setup is not None:
+    if setup is not None:  # from the picker, a saved run that does not load is left out
         inputs = replace(inputs, lineup=lineup(setup.models, setup.pursuit,
-                                               read_keys if setup.human else None))
+                                               read_keys if setup.human else None,
+                                               skip_unreadable=options.race is None))
     shown = registry.model_path(model, options.final) if kind.watches and model else None
     built = kind.build(config, config.run.seed, inputs)
     session = Session(built, config.run.seed, track=options.track,
                       max_ticks=config.run.max_ticks)
-    record = RaceRecord(built.names, setup.laps) if setup is not None else None
+    record = RaceRecord(built.names, setup.laps, setup.grace_s) if setup is not None else None
     return WindowRun(kind, config, session, options.runs,
                      lap_times=record.lap_times if record else LapTimes(), model=shown,
                      record=record)

@@ -1,7 +1,9 @@
 """The picker page: the first screen of `racer`. A card for each brain of the registry
 (agents/registry.py) on the left; on the right the selected card's panel: its settings
 (pages/settings.py) for a brain that races, or for "Watch a saved model" the runs found in
-runs/, newest first, to choose from.
+runs/, newest first, to choose from. The "Race what you trained" card has its settings and,
+under them, the saved runs, each in or out of the race (Left / Right, or a click); the
+newest three are in until you choose.
 
 ``Menu`` is the cards and the panel: their state, layout and drawing, and the input that
 answers with a ``Pick`` when the user starts one: Up/Down and Enter, a number key, or a
@@ -29,8 +31,10 @@ from pyglet.window import key, mouse
 
 from racer.agents import registry
 from racer.config import Config
+from racer.race.lineup import model_name
 from racer.training.rundir import RunInfo, list_runs
 from racer.ui.pages.settings import Setting, Settings, settings_for
+from racer.ui.runs import RACE_MODELS
 
 if TYPE_CHECKING:
     from racer.ui.app import App
@@ -86,6 +90,9 @@ class Menu:
         self.selected, self.focus, self.row, self.run, self.first_run = 0, "cards", 0, 0, 0
         self.message = ""
         """An error line (the App's, or why a setting did not change)."""
+        self.raced: set[Path] | None = None
+        """The saved runs the race card lines up; None: the newest RACE_MODELS, until the
+        user chooses."""
         self.paused: dict[str, str] = {}
         """{brain name: "generation 12, paused"}: the App's paused runs, shown on the card."""
         self.scale = 1.0
@@ -114,6 +121,22 @@ class Menu:
         self.runs = list_runs(self.runs_path)
         paths = [r.path for r in self.runs]
         self.run = paths.index(chosen) if chosen in paths else 0
+        if self.raced is not None:
+            self.raced &= set(paths)
+        self._runs_version += 1
+
+    def race_models(self) -> list[Path]:
+        """The saved runs that race, newest first: those chosen on the race card, else the
+        newest RACE_MODELS."""
+        if self.raced is None:
+            return [r.path for r in self.runs[:RACE_MODELS]]
+        return [r.path for r in self.runs if r.path in self.raced]
+
+    def toggle_race_run(self, index: int) -> None:
+        """Put saved run ``index`` of ``runs`` in the race, or take it out."""
+        raced = set(self.race_models())
+        raced ^= {self.runs[index].path}
+        self.raced = raced
         self._runs_version += 1
 
     def pick(self) -> Pick:
@@ -129,13 +152,22 @@ class Menu:
         self.focus = "cards"
 
     def _panel_items(self) -> int:
-        return len(self.runs) if self.kind.watches else len(self.rows)
+        if self.kind.watches:
+            return len(self.runs)
+        return len(self.rows) + (len(self.runs) if self.kind.races else 0)
+
+    @property
+    def race_row(self) -> int | None:
+        """The race card's saved run the panel's focused row is (an index of ``runs``), or
+        None on a settings row."""
+        j = self.row - len(self.rows)
+        return j if self.kind.races and 0 <= j < len(self.runs) else None
 
     def _move_in_panel(self, step: int) -> None:
         if self.kind.watches:
             self.run = _clamp(self.run + step, len(self.runs))
         else:
-            self.row = _clamp(self.row + step, len(self.rows))
+            self.row = _clamp(self.row + step, self._panel_items())
 
     def _change(self, row: int, direction: int) -> None:
         self.row = row
@@ -152,11 +184,13 @@ class Menu:
             self._move_in_panel(step) if in_panel else self.move(step)
         elif symbol == key.TAB or (symbol == key.RIGHT and not in_panel):
             self.focus = "cards" if in_panel or not self._panel_items() else "panel"
+        elif symbol in MORE + LESS and settings and self.race_row is not None:
+            self.toggle_race_run(self.race_row)
         elif symbol in MORE + LESS and settings:
             self._change(self.row, 1 if symbol in MORE else -1)
         elif symbol == key.LEFT and in_panel:
             self.focus = "cards"
-        elif symbol in (key.BACKSPACE, key.DELETE) and settings:
+        elif symbol in (key.BACKSPACE, key.DELETE) and settings and self.race_row is None:
             self.settings.reset(self.rows[self.row])
             self.message = ""
         elif symbol in ENTER:
@@ -166,7 +200,7 @@ class Menu:
             if number is not None and number < len(self.kinds):
                 self.selected, self.focus = number, "cards"
                 return self.pick()
-        self.row = _clamp(self.row, len(self.rows))
+        self.row = _clamp(self.row, self._panel_items() if self.kind.races else len(self.rows))
         return None
 
     def click(self, x: float, y: float) -> Pick | None:
@@ -187,6 +221,10 @@ class Menu:
         if hit.what == "run":
             again, self.run = hit.index == self.run, hit.index
             return self.pick() if again else None
+        if hit.what == "race run":
+            self.row = len(self.rows) + hit.index
+            self.toggle_race_run(hit.index)
+            return None
         if hit.what != "row":
             self._change(hit.index, 1 if hit.what == "plus" else -1)
         self.row = hit.index
@@ -292,6 +330,9 @@ class Menu:
         else:
             heading.text = f"{kind.title}: settings"
             note = self._settings(x, w, first, s)
+            if kind.races:
+                note = self._race_runs(x, w, first - len(self.rows) * ROW_H * s,
+                                       note_top + 6 * s, s) or note
         _shorten(heading, w - 32 * s)
         if note:
             _place(self._label("panel note", note, 10 * s, color=HINT, fit=w - 32 * s),
@@ -334,9 +375,38 @@ class Menu:
                                fit=minus_x - 12 * s - value.content_width - 12 * s
                                - (x + 16 * s))
             _place(name, x + 16 * s, mid + name.content_height / 2)
-        if self.focus == "panel" and rows:
+        if self.focus == "panel" and self.row < len(rows):
             return f"{rows[self.row].label}: {rows[self.row].help}"
         return "Tab or Right: change these" if rows else "nothing to set"
+
+    def _race_runs(self, x: float, w: float, top: float, bottom: float, s: float) -> str:
+        """The race card's saved runs from ``top`` down to ``bottom``, each marked in or
+        out of the race; returns the focused one's line (or "")."""
+        heading = self._label("race runs heading", "Saved runs that race" if self.runs else
+                              "No saved run yet: the pursuit driver and you race", 12 * s,
+                              bold=True, fit=w - 32 * s)
+        _place(heading, x + 16 * s, top - 10 * s)
+        top -= 10 * s + heading.content_height + 6 * s
+        fits = max(1, int((top - bottom) // (ROW_H * s)))
+        focused = self.race_row if self.focus == "panel" else None
+        first = min(max(0, (focused or 0) - fits + 1), max(len(self.runs) - fits, 0))
+        raced = set(self.race_models())
+        for j in range(first, min(len(self.runs), first + fits)):
+            run = self.runs[j]
+            row_top = top - (j - first) * ROW_H * s
+            if j == focused:
+                self._rect(x + 8 * s, row_top - ROW_H * s + 3 * s, w - 16 * s,
+                           ROW_H * s - 6 * s, CARD_SELECTED, layer=2)
+            self.hits.append(Hit("race run", j, (x, row_top - ROW_H * s, x + w, row_top)))
+            mark = "[x]" if run.path in raced else "[  ]"
+            name = model_name(run.path)
+            label = self._label(f"race run {j}", f"{mark}  {name}   {run.path.name}", 12 * s,
+                                bold=run.path in raced, fit=w - 32 * s,
+                                color=TEXT if run.path in raced else HINT)
+            _place(label, x + 16 * s, row_top - (ROW_H * s - label.content_height) / 2)
+        if focused is not None:
+            return "Left / Right or a click: in or out of the race"
+        return ""
 
     def _runs(self, x: float, w: float, top: float, bottom: float, s: float,
               heading: pyglet.text.Label) -> str:
@@ -381,6 +451,9 @@ class Menu:
         if self.focus == "panel" and self._panel_items():
             if kind.watches:
                 return "Up/Down: choose a run    Enter: watch it    Tab: back to the cards"
+            if kind.races:
+                return ("Up/Down: a setting or a run    Left/Right: change, or in / out"
+                        "    Tab: cards    Enter: start")
             return ("Up/Down: a setting    Left/Right or - +: change    Backspace: default"
                     "    Tab: cards    Enter: start")
         into = "" if not self._panel_items() else \

@@ -40,13 +40,15 @@ from racer.ui.runs import WindowRun
 from racer.ui.world.camera import Camera
 from racer.ui.world.scene import RaceScene
 from racer.ui.world.worldtext import TextClock
+from racer.world import TICKS_PER_SECOND
 
 if TYPE_CHECKING:
     from racer.ui.app import App
 
 DRIVING_KEYS = {key.LEFT, key.RIGHT, key.UP, key.DOWN}
-"""In "Drive yourself" the arrows drive the car instead: they go on down to the window's
-KeyStateHandler, which the car reads."""
+"""Where you drive a car (Drive yourself, a race you are in) the arrows drive it instead
+of choosing cars: they go on down to the window's KeyStateHandler, which the car reads,
+and the camera stays on your car."""
 WAITING_KEYS = {key.ESCAPE, key.F1, key.R}
 """The keys that keep their KEYMAP meaning while a race waits for a key."""
 MAX_SEED_DIGITS = 10
@@ -54,7 +56,13 @@ LEARN_MIN_S = 0.004
 """Seconds of owed learning (TD3's updates after a crash) a frame does at least, however
 busy its ticks: up to FRAME_BUDGET with them, so at 1x nearly all of it (Session.learn)."""
 COUNTDOWN = 3.0
-"""Seconds of "3, 2, 1" before a race of several drivers starts."""
+"""Seconds of "3, 2, 1" before a race of several drivers, or yours, starts."""
+GO_SHOWN = 0.8
+"""Seconds "GO!" stays on screen after the countdown."""
+COUNTDOWN_FONT = 110
+"""The countdown's font size at scale 1 (a third of a 720 px window's height)."""
+FINISH_FONT = 44
+"""The size, in world px, of a finished car's place and time over it."""
 
 
 class RacePage:
@@ -86,6 +94,18 @@ class RacePage:
         self.ghost: GhostRecorder | None = None
         """Records your laps and replays your best as a ghost (None: you do not drive)."""
         self.countdown = 0.0
+        """Seconds left of the start's "3, 2, 1" (0: none); nothing moves before GO."""
+        self._go_until = 0.0
+        self.countdown_label = pyglet.text.Label("", font_size=COUNTDOWN_FONT, weight="bold",
+                                                 anchor_x="center", anchor_y="center",
+                                                 color=(255, 215, 70, 255))
+        """The countdown, large in the middle of the window ("3", "2", "1", "GO!")."""
+        self._finish_labels: dict[int, pyglet.text.Label] = {}
+        self.driver_car: int | None = None
+        """The car you drive (Drive yourself, a race you are in), or None."""
+        self._speeds: dict[str, int] = {}
+        """The speed each mode was left at (a mode keeps its own; a new one starts at 1x)."""
+        self._first_speed = self.speed_index
         self._status: list[str] = []
         self._status_clock, self._dirty_status = TextClock(), True
         self._rng = np.random.default_rng(app.options.config.run.seed)
@@ -120,12 +140,18 @@ class RacePage:
         """Drive ``run``: a new one from its start, a kept one where it was left (in its
         round, its lap clocks kept)."""
         self.run = run
+        self.speed_index = self._speeds.get(
+            run.kind.name, self._first_speed if run.kind.name == self.app.options.brain
+            else SPEEDS.index(1))
         self.selected, self.follow_leader, self.ticks_run = 0, True, 0
         self.paused, self.waiting, self.typing = False, "", None
         self.message, self._message_until = "", 0.0
         self.countdown, self._dirty_status = 0.0, True
         car = getattr(run.session.brain, "keyboard_car", 0) if run.kind.keyboard else None
         self.ghost = GhostRecorder(car) if car is not None else None
+        self.driver_car = car
+        if car is not None:  # the camera follows your car, not the leader
+            self.selected, self.follow_leader = car, False
         run.session.defer_learning = True  # owed updates in spare time: the car drives on
         if not run.session.begun:
             run.session.begin()
@@ -133,13 +159,19 @@ class RacePage:
         self.pacer.reset()
         world = run.session.world
         self.scene.sync(world)
-        self.camera.jump(world.x[0], world.y[0])
+        self.camera.jump(world.x[self.selected], world.y[self.selected])
         self.camera.zoom = 0.55
         self.start_countdown()
+        skipped = getattr(run.session.brain, "skipped", ())
+        if skipped:  # a saved run that does not load sits this race out, said so
+            self.say(f"left out {len(skipped)} saved run{'s' if len(skipped) > 1 else ''} "
+                     f"that would not load: {'; '.join(skipped)}", seconds=8.0)
 
     def leave(self) -> WindowRun:
         """Stop driving the run (its world's drawing freed) and hand it back."""
         run, self.run = self.run, None
+        self._speeds[run.kind.name] = self.speed_index
+        self.countdown, self.waiting = 0.0, ""
         self.scene.delete()
         return run
 
@@ -155,6 +187,8 @@ class RacePage:
                          paused=self.paused or bool(self.waiting) or self.countdown > 0)
         if self.session.owed and not self.paused:
             self.session.learn(max(LEARN_MIN_S, FRAME_BUDGET - (time.perf_counter() - start)))
+        if self.waiting == "finished" and not self.app.overlay.visible:
+            self.show_results()  # after F1's help: the finish screen again, not half of it
         world = self.session.world
         if self.follow_leader:
             self.selected = world.leader
@@ -162,12 +196,14 @@ class RacePage:
         self.camera.follow(world.x[self.selected], world.y[self.selected], dt)
 
     def _tick(self) -> None:
-        if self.waiting:
+        if self.waiting or self.countdown > 0:
             return
         session = self.session
         if not session.begun:
             session.begin()
             self.race_begins()
+            if self.countdown > 0:  # the next round of yours waits for its GO
+                return
         races = len(session.races)
         session.tick()
         self.ticks_run += 1
@@ -177,9 +213,7 @@ class RacePage:
             self.say(f"a new best lap: {self.ghost.ghost.lap_s:.2f} s, your ghost now")
         if self.record is not None and self.record.over(world):
             self.waiting, self.message = "finished", ""
-            self.app.overlay.show_text("results", "Race over\n\n" + results_table(
-                self.record.results(world)) + "\n\nR: again on this track   any key: a "
-                "new track   Esc: the picker")
+            self.show_results()
             return
         if len(session.races) > races and self.kind.keyboard and not world.alive.all():
             self.waiting = "crashed"
@@ -198,12 +232,52 @@ class RacePage:
             ghost = self.ghost.pose(world) if self.ghost is not None else None
             self.scene.draw(world, self.selected, self.labels, self.debug,
                             self.camera.magnification, ghost, scale=scale)
+            self.draw_finished(world)
             self.app.view = Mat4()
         if time.perf_counter() > self._message_until:
             self.message = ""
         if self._status_clock.due(self._dirty_status):  # words 10 times a second
             self._status, self._dirty_status = self.status_lines(), False
         self.panels.draw(self, self._status, width, height, scale)
+        self.draw_countdown(width, height, scale)
+
+    def draw_finished(self, world) -> None:
+        """Over each car parked at the finish, in world px: its place and time, "1  12.3 s"."""
+        record = self.record
+        if record is None or not record.finished.any():
+            self._finish_labels.clear()
+            return
+        order = record.order(world)
+        for car in np.flatnonzero(record.finished).tolist():
+            text = (f"{order.index(car) + 1}   "
+                    f"{record.finished_at[car] / TICKS_PER_SECOND:.1f} s")
+            label = self._finish_labels.get(car)
+            if label is None or label.text != text:
+                label = self._finish_labels[car] = pyglet.text.Label(
+                    text, font_size=FINISH_FONT, weight="bold", anchor_x="center",
+                    anchor_y="bottom", color=(255, 215, 70, 255))
+            label.x, label.y = float(world.x[car]), float(world.y[car]) + 45
+            label.draw()
+
+    def draw_countdown(self, width: int, height: int, scale: float) -> None:
+        """The start's "3, 2, 1", then "GO!", large in the middle of the window."""
+        label = self.countdown_label
+        go = time.perf_counter() < self._go_until
+        label.text = str(math.ceil(self.countdown)) if self.countdown > 0 else "GO!" if go \
+            else ""
+        if not label.text:
+            return
+        label.font_size = COUNTDOWN_FONT * scale
+        label.x, label.y = width // 2, int(height * 0.6)
+        label.draw()
+
+    def show_results(self) -> None:
+        """The finish screen: the results table and what the keys do."""
+        world = self.session.world
+        lasted = world.tick / TICKS_PER_SECOND
+        self.app.overlay.show_text("results", "Race over\n\n" + results_table(
+            self.record.results(world)) + f"\n\nthe race lasted {lasted:.1f} s\n\n"
+            "R: again on this track   any key: a new track   Esc: the picker")
 
     def status_lines(self) -> list[str]:
         speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
@@ -227,7 +301,7 @@ class RacePage:
         R); else KEYMAP's binding. Drive yourself's arrows are left to the KeyStateHandler
         below."""
         self._dirty_status = True
-        driving = self.kind.keyboard and symbol in DRIVING_KEYS
+        driving = self.driver_car is not None and symbol in DRIVING_KEYS
         consumed = EVENT_UNHANDLED if driving else EVENT_HANDLED
         if self.typing is not None:
             self.seed_key(symbol)
@@ -316,8 +390,9 @@ class RacePage:
         self.speed_index = min(len(SPEEDS) - 1, self.speed_index + 1)
 
     def back(self) -> None:
-        """Esc: hide the overlay shown, else back to the picker (a run that learns kept)."""
-        if self.app.overlay.visible:
+        """Esc: hide the overlay shown (help, a plot), else back to the picker (a run that
+        learns kept): from the countdown and from the finish screen at once."""
+        if self.app.overlay.visible not in ("", "results"):
             self.app.overlay.hide()
         else:
             self.app.back_to_picker()
@@ -415,26 +490,25 @@ class RacePage:
     # ------------------------------------------------------------------ races
 
     def race_begins(self) -> None:
-        """A round has begun on a world just reset: the lap clocks start."""
+        """A round has begun on a world just reset: the lap clocks start (at GO, where
+        there is a countdown)."""
         world = self.session.world
         (self.record or self.lap_times).start(world)
         if self.ghost is not None:
             self.ghost.start(world)
+        self.start_countdown()
 
     def start_countdown(self) -> None:
-        """A race of several drivers starts after "3, 2, 1"."""
-        if self.record is not None:
+        """A race of several drivers, or one you drive, starts after "3, 2, 1": no tick
+        runs before GO, so its clocks start there."""
+        if self.record is not None or self.driver_car is not None:
             self.countdown = COUNTDOWN
-            self._count_down(0.0)
+            self._go_until = 0.0
 
     def _count_down(self, dt: float) -> None:
-        overlay = self.app.overlay
         self.countdown = max(0.0, self.countdown - dt)
-        if self.countdown > 0:
-            overlay.show_text("countdown", f"  {math.ceil(self.countdown)}  ")
-        elif overlay.visible == "countdown":
-            overlay.hide()
-            self.say("GO!", seconds=1.0)
+        if self.countdown == 0:
+            self._go_until = time.perf_counter() + GO_SHOWN
 
 
 def track_name(track) -> str:

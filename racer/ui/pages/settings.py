@@ -65,7 +65,11 @@ SETTINGS: tuple[Setting, ...] = (
             "cars per episode, one actor and one memory", unit="cars"),
     Setting("time limit", "run", "max_ticks",
             _seconds(5, 10, 15, 20, 25, 30, 40, 45, 60, 90, 120, 180, 300),
-            "seconds per generation, episode or race", per=TICKS_PER_SECOND, unit="s"),
+            "seconds per generation or episode", per=TICKS_PER_SECOND, unit="s"),
+    Setting("time limit", "race", "time_limit_s", (30, 45, 60, 90, 120, 135, 180, 300, 600),
+            "seconds the race may last at most", unit="s"),
+    Setting("grace after the winner", "race", "grace_s", (0, 5, 10, 15, 20, 30, 60, 120),
+            "seconds the others have to finish once the winner has", unit="s"),
 )
 """Every setting the picker offers, in its order. The original game's "new track every
 round" has no field in Config (run.track names a file), so it is not here."""
@@ -73,10 +77,12 @@ round" has no field in Config (run.track names a file), so it is not here."""
 
 def settings_for(kind: BrainKind) -> list[Setting]:
     """The rows that apply to a brain kind: its own table's (the one
-    its ``cars`` names: evolution for ea, td3 for td3 and ddpg) and the run's; none for a
-    brain that watches a saved model."""
+    its ``cars`` names: evolution for ea, td3 for td3 and ddpg) and the run's; a race's,
+    the race table's; none for a brain that watches a saved model."""
     if kind.watches:
         return []
+    if kind.races:  # a race of what you trained: its own table's rows only
+        return [s for s in SETTINGS if s.section == "race"]
     own = kind.cars[0] if kind.cars else None
     return [s for s in SETTINGS if s.section in ("run", own)]
 

@@ -40,13 +40,14 @@ PAD, SWATCH = 8.0, 10.0
 
 def row_text(row: dict, car_width: int = 3) -> str:
     """One line of the table, its columns under header(car_width)'s: a crashed car marked
-    "x", the car's number (or its driver's ``name``, when the row has one), the gap in
-    checkpoints behind the first row ("-" for it), the lap driven (1 on the first), the best
-    lap in s."""
+    "x" (a race's finished car "F"), the car's number (or its driver's ``name``, when the
+    row has one), the gap in checkpoints behind the first row ("-" for it), the lap driven
+    (1 on the first), the best lap in s."""
     best = "-" if row["best_lap"] is None else seconds(row["best_lap"])
     gap = "-" if row["rank"] == 1 else f"+{row['gap']}"
     car = row["name"][:car_width] if "name" in row else row["car"] + 1
-    cells = (f"{'x' if row['crashed'] else ' '}{row['rank']:>3}", car,
+    mark = "x" if row["crashed"] else "F" if row.get("finished") else " "
+    cells = (f"{mark}{row['rank']:>3}", car,
              row["checkpoints"], row["lap"] + 1, gap, best)  # the lap it drives, from 1
     widths = [car_width if title == "car" else width for title, width in COLUMNS]
     return "  ".join(f"{cell:>{width}}" for cell, width in zip(cells, widths, strict=True))
