@@ -189,7 +189,8 @@ class Session:
         return bool(self._owed)
 
     def settle(self) -> None:
-        """Do every owed piece of finishing work now (before a save)."""
+        """Do every owed piece of finishing work now (for a caller that needs the updates
+        done, whatever the wait)."""
         while self._owed:
             self.learn(60.0)
 

@@ -55,6 +55,10 @@ MAX_SEED_DIGITS = 10
 LEARN_MIN_S = 0.004
 """Seconds of owed learning (TD3's updates after a crash) a frame does at least, however
 busy its ticks: up to FRAME_BUDGET with them, so at 1x nearly all of it (Session.learn)."""
+LEARN_BEHIND_S = 0.025
+"""... and while two or more ended episodes still owe updates (a slow machine, a high
+speed): the frame rate falls, the car's speed does not, and the learner keeps up (the
+lag cost a 50-episode run most of its score: docs/training.md#td3-in-the-window)."""
 COUNTDOWN = 3.0
 """Seconds of "3, 2, 1" before a race of several drivers, or yours, starts."""
 GO_SHOWN = 0.8
@@ -185,8 +189,9 @@ class RacePage:
         start = time.perf_counter()
         self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
                          paused=self.paused or bool(self.waiting) or self.countdown > 0)
-        if self.session.owed and not self.paused:
-            self.session.learn(max(LEARN_MIN_S, FRAME_BUDGET - (time.perf_counter() - start)))
+        if self.session.owed and not self.paused:  # more of the frame while far behind
+            least = LEARN_BEHIND_S if self.session.owed > 1 else LEARN_MIN_S
+            self.session.learn(max(least, FRAME_BUDGET - (time.perf_counter() - start)))
         if self.waiting == "finished" and not self.app.overlay.visible:
             self.show_results()  # after F1's help: the finish screen again, not half of it
         world = self.session.world
