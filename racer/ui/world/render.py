@@ -285,11 +285,11 @@ class CarsView:
             for text in self.numbers:
                 text.font_size = readable(self.NUMBER_FONT * scale)
         avoid = np.zeros((0, 4)) if avoid is None else np.asarray(avoid, dtype=float)
-        if numbers:
-            self._update_numbers(new, changed, selected, zoom, avoid)
+        ranks = self._update_labels(new, labels or {}, zoom, avoid)
+        if numbers:  # clear of the readings and of the rank labels shown
+            self._update_numbers(new, changed, selected, zoom, np.vstack([avoid, ranks]))
         elif self.numbers:
             self._set_numbers_shown(np.zeros(self.n_cars, dtype=bool))
-        self._update_labels(new, labels or {}, zoom, avoid)
 
     def _update_numbers(self, state: np.ndarray, changed: np.ndarray, selected: int | None,
                         zoom: float, avoid: np.ndarray) -> None:
@@ -324,7 +324,8 @@ class CarsView:
         self._number_shown = shown
 
     def _update_labels(self, state: np.ndarray, labels: dict[int, str], zoom: float,
-                       avoid: np.ndarray) -> None:
+                       avoid: np.ndarray) -> np.ndarray:
+        """Place and show the labels; returns the boxes of those shown (L, 4)."""
         cars = [i for i, text in labels.items() if 0 <= i < self.n_cars and text]
         px = readable(self.LABEL_FONT * self._scale) * PT
         # Box of a label, world px: bold digits are about 0.62 em wide, 0.75 em tall.
@@ -342,6 +343,9 @@ class CarsView:
         for i, text in self.labels.items():
             text.set(labels.get(i, ""), float(state[0, i]),
                      float(state[1, i]) + self.LABEL_OFFSET, zoom, visible=shown.get(i, False))
+        keep = np.array([shown[i] for i in cars], dtype=bool)
+        boxes = np.column_stack([x, y, widths, np.full(len(cars), height)]).reshape(-1, 4)
+        return boxes[keep] if len(cars) else np.zeros((0, 4))
 
     def draw(self) -> None:
         """Draw the ring, the cars and the labels."""
