@@ -124,3 +124,24 @@ def test_the_window_s_schedule_writes_the_row_at_the_crash_and_owes_its_updates(
     assert session.learn(0.0) and session.owed == 1  # one update, the rest still owed
     session.settle()
     assert session.owed == 0 and learner.critic_updates >= row["updates"]
+
+
+def test_a_save_does_the_owed_updates_first_so_the_run_resumes_with_them(tmp_path):
+    """A window run saved while its ended episodes still owe updates (S, going back, closing
+    the window) writes the learner after those updates, not before."""
+    from racer.agents import registry
+    from racer.training import Session
+    from racer.ui.runs import WindowRun
+
+    config = load_config("td3").with_overrides("run", seed=2).with_overrides(
+        "td3", **QUICK, min_episode_updates=300)
+    brain = registry.build(config)
+    session = Session(brain, 2)
+    session.defer_learning = True
+    while not session.owed:
+        session.tick()
+    row = session.history.last
+    assert brain.learner.critic_updates < row["updates"]
+    run = WindowRun(registry.kind("td3"), config, session, tmp_path / "runs")
+    assert run.save() is not None
+    assert session.owed == 0 and brain.learner.critic_updates >= row["updates"]

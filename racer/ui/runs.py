@@ -67,9 +67,12 @@ class WindowRun:
 
     def save(self) -> Path | None:
         """Everything its session has so far (config, history, model, state) into its own
-        run directory; the model's path, or None while the brain has no model to write."""
+        run directory; the model's path, or None while the brain has no model to write. The
+        updates its ended episodes still owe (the window learns behind the drive) are done
+        first, so the saved state resumes as the run it records."""
         if not self.can_save:
             return None
+        self.session.settle()
         return RunDir.snapshot(self.directory(), self.config, self.session.history,
                                self.session.brain)
 
