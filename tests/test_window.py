@@ -392,6 +392,9 @@ def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_
     winner = record.first_finish  # you stood still: the race ended its grace after the winner
     assert world.tick - winner == 10 * 40 and world.tick < world.max_ticks
     assert board[0]["finished"] and not world.alive[1] and world.speed[1] == 0  # parked
+    window.race.selected = 1  # the HUD tells a parked car from a crashed one
+    status = "\n".join(window.race.status_lines())
+    assert "finished 1 of 3" in status and "car 2: FINISHED" in status
     track = window.race.session.world.track
     press(window, key.R)  # again on this track, after a countdown
     assert window.race.session.world.track is track and window.race.countdown > 0

@@ -289,7 +289,8 @@ class RacePage:
         return race_status(self.kind.title, self.kind.unit, self.session, self.selected,
                            speed, self.pacer.fps, self.paused,
                            self.debug and not self.panels.show_network,  # (it shows them)
-                           self.run_dir, self.model)
+                           self.run_dir, self.model,
+                           None if self.record is None else self.record.finished_at >= 0)
 
     def standings(self) -> list[dict]:
         """The leaderboard's rows (RacePanels.standings)."""

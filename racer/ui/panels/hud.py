@@ -33,11 +33,15 @@ def plural(count: int, word: str) -> str:
 
 def race_status(title: str, unit: str, session, selected: int, speed: str, fps: float,
                 paused: bool, debug: bool, run_dir: Path | None,
-                model: Path | None = None) -> list[str]:
+                model: Path | None = None, finished: np.ndarray | None = None) -> list[str]:
     """The HUD's lines for a race of ``session`` (a training.Session) of the brain called
     ``title`` whose history rows are ``unit``s; ``selected``: the car the camera follows;
-    ``speed``: the speed line (asked and real); ``model``: the saved model it drives."""
+    ``speed``: the speed line (asked and real); ``model``: the saved model it drives;
+    ``finished``: (N,) bool, the cars that have finished a race of several drivers (parked:
+    no longer alive, yet not crashed)."""
     world, brain, history = session.world, session.brain, session.history
+    if finished is not None and len(finished) != world.n_cars:  # a record not yet started
+        finished = None
     per_track = brain.rounds > 1
     lines = [title + ("   PAUSED (P resumes)" if paused else "")]
     if model is not None:
@@ -48,7 +52,9 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
     lines.append(f"track seed {seed}" if seed is not None else f"track {world.track.name}")
     lines.append(f"time {world.tick / TICKS_PER_SECOND:4.1f} of "
                  f"{world.max_ticks / TICKS_PER_SECOND:.0f} s   "
-                 f"cars alive {world.n_alive} of {world.n_cars}")
+                 + (f"cars alive {world.n_alive} of {world.n_cars}" if finished is None else
+                    f"racing {world.n_alive}, finished {int(np.count_nonzero(finished))} "
+                    f"of {world.n_cars}"))
     last = history.last
     if last is not None:
         best = float(np.nanmax(history.column(brain.best_column)))
@@ -57,7 +63,8 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
         lines.append(f"last {unit}: max {_num(last['max'])}, mean {last['mean']:.1f}")
     score = int(world.score[selected])
     k = len(world.checkpoints)
-    state = "CRASHED, " if not world.alive[selected] else ""
+    state = ("FINISHED, " if finished is not None and finished[selected] else
+             "CRASHED, " if not world.alive[selected] else "")
     lines.append(f"car {selected + 1}: {state}{plural(score, 'checkpoint')} on this track, "
                  f"lap {int(laps(score, k)) + 1}, {world.speed[selected]:.1f} px/tick")
     lines.append(f"{speed}   {fps:.0f} fps")
