@@ -11,24 +11,30 @@ import pyglet
 pyglet.options["headless"] = True
 
 from pyglet.window import key  # noqa: E402
+from test_window import make_app, press  # noqa: E402
 
 from racer.cli import main  # noqa: E402
 from racer.config import load_config  # noqa: E402
-from racer.ui.app import SPEEDS, App, AppOptions  # noqa: E402
+from racer.ui.app import SPEEDS  # noqa: E402
 
 QUICK = {"learning_starts": 64, "batch_size": 64, "warmup": 64}
 """Learning from the first crash on (the presets wait for 1,000 transitions, 25 s at 1x)."""
 
 
-def make_app(tmp_path, width=480, height=320, **options) -> App:
-    return App(AppOptions(runs=tmp_path / "runs", width=width, height=height, **options),
-               visible=False)
+def session_owing_updates():
+    """A TD3 Session on the window's schedule, just after its first crash: the ended
+    episode's updates are owed, not done."""
+    from racer.agents import registry
+    from racer.training import Session
 
-
-def press(window: App, symbol: int) -> None:
-    window.dispatch_event("on_key_press", symbol, 0)
-    window.dispatch_event("on_key_release", symbol, 0)
-    window.dispatch_events()
+    config = load_config("td3").with_overrides("run", seed=2).with_overrides(
+        "td3", **QUICK, min_episode_updates=300)
+    brain = registry.build(config)
+    session = Session(brain, 2)
+    session.defer_learning = True
+    while not session.owed:
+        session.tick()
+    return config, session
 
 
 def test_td3_at_1x_drives_on_while_the_owed_updates_run(tmp_path):
@@ -107,17 +113,8 @@ def test_play_headless_td3_says_its_episodes_updates_and_real_time_factor(tmp_pa
 def test_the_window_s_schedule_writes_the_row_at_the_crash_and_owes_its_updates():
     """defer_learning: the row counts the episode's owed updates as done, the next episode
     begins on the next tick, and learn() does those updates later, oldest first."""
-    from racer.agents import registry
-    from racer.training import Session
-
-    config = load_config("td3").with_overrides("run", seed=2).with_overrides(
-        "td3", **QUICK, min_episode_updates=300)
-    brain = registry.build(config)
-    session = Session(brain, 2)
-    session.defer_learning = True
-    while not session.owed:
-        session.tick()
-    row, learner = session.history.last, brain.learner
+    _, session = session_owing_updates()
+    row, learner = session.history.last, session.brain.learner
     assert row["updates"] > learner.critic_updates  # counted, not yet done
     session.tick()
     assert session.world.tick == 1  # the next episode drives at once
@@ -130,17 +127,10 @@ def test_a_save_does_the_owed_updates_first_so_the_run_resumes_with_them(tmp_pat
     """A window run saved while its ended episodes still owe updates (S, going back, closing
     the window) writes the learner after those updates, not before."""
     from racer.agents import registry
-    from racer.training import Session
     from racer.ui.runs import WindowRun
 
-    config = load_config("td3").with_overrides("run", seed=2).with_overrides(
-        "td3", **QUICK, min_episode_updates=300)
-    brain = registry.build(config)
-    session = Session(brain, 2)
-    session.defer_learning = True
-    while not session.owed:
-        session.tick()
-    row = session.history.last
+    config, session = session_owing_updates()
+    row, brain = session.history.last, session.brain
     assert brain.learner.critic_updates < row["updates"]
     run = WindowRun(registry.kind("td3"), config, session, tmp_path / "runs")
     assert run.save() is not None
