@@ -112,9 +112,8 @@ def test_each_car_carries_the_mark_the_leaderboard_shows(tmp_path):
                                                                 strict=True)}
     assert len(marks) == 40
     assert [n.label.text for n in cars.numbers] == [str(i + 1) for i in range(40)]
-    rows = window.race.standings()
-    for i, row in enumerate(rows):
-        car = row["car"]
+    assert board.cars  # the rows as the board last drew them (it may trail the standings)
+    for i, car in enumerate(board.cars):
         swatch, line = board.swatches[i], board.lines[i + 1]
         assert tuple(swatch.color[:3]) == tuple(cars.sprites[car].color[:3])
         number = line.text[layout_mark_at():].split()[0]

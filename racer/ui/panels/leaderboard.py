@@ -109,6 +109,12 @@ class Leaderboard:
             self._place(x_right, y_top)
             self._placed = (x_right, y_top)
 
+    @property
+    def cars(self) -> list[int]:
+        """The car of each row as last laid out (the text is relaid 10 times a second at
+        most, so it may trail the standings by a frame or a few)."""
+        return list(self._cars)
+
     def _relayout(self, texts: list[str], crashed: tuple[bool, ...], cars: list[int],
                   selected: int, scale: float) -> None:
         while len(self.lines) < len(texts):
