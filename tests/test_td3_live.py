@@ -84,10 +84,11 @@ def test_td3_s_hud_names_the_phase_and_the_noisy_action(tmp_path):
     window = make_app(tmp_path, width=1280, height=720, brain="td3", config=config)
     press(window, key.D)  # the debug view: the inputs and the car's action
     brain, hud = window.race.session.brain, window.race.panels.hud
-    window.race.speed_index = SPEEDS.index(16)
-    window.run_frames(frames=20)
+    window.run_frames(frames=20)  # at 1x: a few ticks, far from the warm-up's 200
+    assert brain.transitions < 200
     assert "phase: warm-up: random actions" in hud.text
     assert "random action (warm-up): steer" in hud.text
+    window.race.speed_index = SPEEDS.index(16)
     while brain.transitions < 200:
         window.run_frames(frames=10)
     window.run_frames(frames=30, real_time=True)  # the HUD's words 10 times a second
