@@ -48,6 +48,15 @@ def test_race_headless_json_ranks_two_saved_models_and_the_pursuit_driver(models
     assert first["finish_s"] is not None and first["best_lap"] == pytest.approx(first["finish_s"])
     for r in results[1:]:  # barely trained: behind, by checkpoints
         assert r["checkpoints"] <= first["checkpoints"]
+    assert out["time_limit_s"] == 45  # a lap's
+    assert main(["race", models[0], models[1], "--pursuit", "--seed", "3", "--laps", "1",
+                 "--time-limit", "4", "--headless", "--json"]) == 0
+    cut = json.loads(capsys.readouterr().out)  # the limit cut it: no one finished
+    assert cut["time_limit_s"] == cut["duration_s"] == 4
+    assert [r["finish_s"] for r in cut["results"]] == [None] * 3
+    assert [r["position"] for r in cut["results"]] == [1, 2, 3]
+    checkpoints = [r["checkpoints"] for r in cut["results"]]  # ranked by checkpoints
+    assert checkpoints == sorted(checkpoints, reverse=True) and checkpoints[0] > 1
 
 
 def test_each_car_drives_with_its_own_dynamics(models):
@@ -144,12 +153,49 @@ def test_a_race_ends_at_its_time_limit_when_told_one():
 
 
 def test_the_cli_s_grace_default_is_the_race_s():
-    from racer.cli.race import GRACE_S as CLI_GRACE
+    from racer.cli import race as cli
     from racer.config import RaceConfig
-    from racer.race.race import GRACE_S, TIME_PER_LAP
+    from racer.race.race import GRACE_S, MAX_TIME_LIMIT_S, TIME_PER_LAP
 
-    assert CLI_GRACE == GRACE_S == RaceConfig().grace_s
+    assert cli.GRACE_S == GRACE_S == RaceConfig().grace_s
     assert RaceConfig().time_limit_s == 3 * TIME_PER_LAP  # the window's race: 3 laps
+    assert (cli.TIME_PER_LAP, cli.MAX_TIME_LIMIT_S) == (TIME_PER_LAP, MAX_TIME_LIMIT_S)
+    RaceConfig(time_limit_s=MAX_TIME_LIMIT_S).check("config")  # the config's most, too
+    with pytest.raises(RacerError):
+        RaceConfig(time_limit_s=MAX_TIME_LIMIT_S + 1).check("config")
+
+
+def race_json(capsys, *args) -> dict:
+    assert main(["race", "--pursuit", "--seed", "2", "--laps", "1", "--headless", "--json",
+                 *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_racer_race_time_limit_cuts_the_race_and_is_checked(capsys):
+    out = race_json(capsys, "--time-limit", "5")
+    (only,) = out["results"]
+    assert out["time_limit_s"] == out["duration_s"] == 5 and only["finish_s"] is None
+    assert main(["race", "--pursuit", "--seed", "2", "--laps", "1", "--time-limit", "5",
+                 "--headless"]) == 0
+    assert "its time limit, 5 s, cut it" in capsys.readouterr().out
+    for bad in ("0", "-3", "nan", "inf", "3601"):
+        assert main(["race", "--pursuit", "--time-limit", bad, "--headless"]) == 2
+        err = capsys.readouterr().err
+        assert f"--time-limit {bad}" in err and "from 1 to 3600" in err
+        assert len(err.strip().splitlines()) == 1
+
+
+def test_racer_race_takes_the_time_limit_and_grace_of_config_s_race_table(capsys, tmp_path):
+    config = tmp_path / "race.toml"
+    config.write_text("[race]\ntime_limit_s = 7\ngrace_s = 2\n")
+    out = race_json(capsys, "--config", str(config))
+    assert (out["time_limit_s"], out["grace_s"], out["duration_s"]) == (7, 2, 7)
+    out = race_json(capsys, "--config", str(config), "--time-limit", "30", "--grace", "1")
+    assert (out["time_limit_s"], out["grace_s"]) == (30, 1)  # the options come first
+    assert out["results"][0]["finish_s"] == out["duration_s"] < 30  # it finished: over
+    config.write_text("[race]\ntime_limit_s = 0\n")
+    assert main(["race", "--pursuit", "--config", str(config), "--headless"]) == 2
+    assert "race.time_limit_s" in capsys.readouterr().err
 
 
 def test_racer_race_json_says_each_finish_and_the_race_s_duration(capsys):

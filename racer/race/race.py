@@ -5,8 +5,9 @@ A car finishes when it completes the laps: it stops at once where it is, just pa
 line (``World.park``), and counts no more. The race ends when every car has finished or
 crashed, ``grace_s`` seconds after the winner finished (``GRACE_S`` by default: a stalled
 car does not hold the others at the line), or at its time limit (``TIME_PER_LAP`` s a lap
-unless told). Positions: finished cars by finishing time, then the others by checkpoints
-(ties: closer to the next checkpoint).
+unless told: ``racer race --time-limit``, the Race card's, at most ``MAX_TIME_LIMIT_S``).
+Positions: finished cars by finishing time, then the others by checkpoints (ties: closer
+to the next checkpoint).
 :class:`RaceRecord` keeps that score for any world (the window's Session's too);
 :class:`HeadlessRace` drives a line-up through one race headless.
 """
@@ -29,11 +30,24 @@ TIME_PER_LAP = 45.0
 """Seconds a lap the race allows (the pursuit driver laps a track in 10 to 15 s)."""
 GRACE_S = RaceConfig().grace_s
 """Seconds the race goes on after the winner finishes, for the others to finish (10)."""
+MIN_TIME_LIMIT_S, MAX_TIME_LIMIT_S = 1.0, 3600.0
+"""The time limits a race may be given, s (those RaceConfig.check allows: [race]
+time_limit_s)."""
 
 
 def time_limit(n_laps: int) -> int:
-    """Ticks a race of ``n_laps`` laps may last."""
+    """Ticks a race of ``n_laps`` laps may last unless told (TIME_PER_LAP s a lap)."""
     return int(math.ceil(n_laps * TIME_PER_LAP * TICKS_PER_SECOND))
+
+
+def limit_ticks(seconds: float, option: str = "--time-limit") -> int:
+    """The ticks of a time limit of ``seconds`` (rounded up to a whole tick); RacerError,
+    naming ``option``, unless it is a number of seconds from MIN_TIME_LIMIT_S to
+    MAX_TIME_LIMIT_S."""
+    if not (math.isfinite(seconds) and MIN_TIME_LIMIT_S <= seconds <= MAX_TIME_LIMIT_S):
+        raise RacerError(f"{option} {seconds:g}: must be a number of seconds from "
+                         f"{MIN_TIME_LIMIT_S:g} to {MAX_TIME_LIMIT_S:g}")
+    return int(math.ceil(round(seconds * TICKS_PER_SECOND, 6)))
 
 
 class RaceRecord:
@@ -134,13 +148,17 @@ class RaceRecord:
 
 
 class HeadlessRace:
-    """One race of ``lineup`` on ``track`` over ``n_laps`` laps, a tick at a time."""
+    """One race of ``lineup`` on ``track`` over ``n_laps`` laps, a tick at a time, for at
+    most ``time_limit_s`` seconds (None: TIME_PER_LAP a lap; ``max_ticks``: that many
+    ticks instead)."""
 
     def __init__(self, lineup: Lineup, track: Track, n_laps: int = 3,
-                 grace_s: float = GRACE_S, max_ticks: int | None = None) -> None:
+                 grace_s: float = GRACE_S, max_ticks: int | None = None,
+                 time_limit_s: float | None = None) -> None:
         self.record = RaceRecord(lineup.names, n_laps, grace_s)
         self.lineup = lineup
-        ticks = time_limit(n_laps) if max_ticks is None else max_ticks
+        ticks = (max_ticks if max_ticks is not None else time_limit(n_laps)
+                 if time_limit_s is None else limit_ticks(time_limit_s))
         self.world = World(track, lineup.n_cars, lineup.params, max_ticks=ticks)
         self.record.start(self.world)
         self.lineup.start(self.world)
@@ -163,6 +181,18 @@ class HeadlessRace:
     def duration_s(self) -> float:
         """Seconds the race has lasted (its whole length, once over)."""
         return round(self.world.tick / TICKS_PER_SECOND, 3)
+
+    @property
+    def time_limit_s(self) -> float:
+        """Seconds the race may last at most."""
+        return round(self.world.max_ticks / TICKS_PER_SECOND, 3)
+
+
+def lasted(duration_s: float, time_limit_s: float) -> str:
+    """How long a race lasted, and whether its time limit cut it: the results' last line."""
+    cut = duration_s >= time_limit_s
+    return (f"the race lasted {duration_s:.2f} s" + (f": its time limit, {time_limit_s:g} s, "
+            "cut it" if cut else f" (time limit {time_limit_s:g} s)"))
 
 
 def results_table(rows: list[dict]) -> str:

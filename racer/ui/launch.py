@@ -54,7 +54,7 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
 
 
 def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: int,
-                grace_s: float = 10.0) -> None:
+                grace_s: float = 10.0, time_limit_s: float | None = None) -> None:
     """Open the window on a race of these drivers (racer race without --headless)."""
     import pyglet
 
@@ -70,7 +70,8 @@ def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: i
 
     race = next(k.name for k in registry.BRAINS if k.races)
     options = AppOptions(brain=race, track=track,
-                         race=RaceSetup(tuple(models), pursuit, human, laps, grace_s))
+                         race=RaceSetup(tuple(models), pursuit, human, laps, grace_s,
+                                        time_limit_s))
     try:
         app = App(options)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X

@@ -39,3 +39,5 @@ class RaceSetup:
     laps: int = 3
     grace_s: float = 10.0
     """Seconds the race goes on after the winner finishes (racer race --grace)."""
+    time_limit_s: float | None = None
+    """Seconds the race may last (racer race --time-limit); None: 45 a lap."""

@@ -19,11 +19,10 @@ from racer.agents import registry
 from racer.config import Config
 from racer.race.lap_times import LapTimes
 from racer.race.lineup import lineup
-from racer.race.race import RaceRecord, time_limit
+from racer.race.race import RaceRecord, limit_ticks, time_limit
 from racer.training import Session
 from racer.training.rundir import RunDir, newest_run
 from racer.ui.options import AppOptions, RaceSetup
-from racer.world import TICKS_PER_SECOND
 
 RACE_MODELS = 3
 """A race from the picker: the newest saved models it lines up, besides pursuit and you,
@@ -117,8 +116,9 @@ def new_run(options: AppOptions, brain: str, read_keys: Callable[[], tuple[float
     if kind.races:
         setup = options.race or RaceSetup(tuple(str(p) for p in saved),
                                           grace_s=config.race.grace_s)
-        ticks = time_limit(setup.laps) if options.race else round(
-            config.race.time_limit_s * TICKS_PER_SECOND)  # the card's time limit
+        seconds = setup.time_limit_s if options.race else config.race.time_limit_s
+        ticks = time_limit(setup.laps) if seconds is None else limit_ticks(
+            seconds, "race.time_limit_s")  # racer race --time-limit, the card's time limit
         config = config.with_overrides("run", max_ticks=ticks)
     config.check()
     if setup is not None:  # from the picker, a saved run that does not load is left out

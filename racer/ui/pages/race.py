@@ -28,7 +28,7 @@ from pyglet.window import key, mouse
 from racer.agents.registry import BrainKind
 from racer.race.ghost import GhostRecorder
 from racer.race.lap_times import LapTimes
-from racer.race.race import RaceRecord, results_table
+from racer.race.race import RaceRecord, lasted, results_table
 from racer.track import generate_track
 from racer.training import Session
 from racer.ui.keys import KEYMAP
@@ -279,9 +279,9 @@ class RacePage:
     def show_results(self) -> None:
         """The finish screen: the results table and what the keys do."""
         world = self.session.world
-        lasted = world.tick / TICKS_PER_SECOND
         self.app.overlay.show_text("results", "Race over\n\n" + results_table(
-            self.record.results(world)) + f"\n\nthe race lasted {lasted:.1f} s\n\n"
+            self.record.results(world)) + "\n\n" + lasted(
+            world.tick / TICKS_PER_SECOND, world.max_ticks / TICKS_PER_SECOND) + "\n\n"
             "R: again on this track   any key: a new track   Esc: the picker")
 
     def status_lines(self) -> list[str]:
