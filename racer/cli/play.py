@@ -8,6 +8,7 @@ import sys
 
 from racer.cli.common import brain_argument, load_model, positive, report, seed
 from racer.errors import RacerError
+from racer.ui.display import ANTIALIAS
 
 
 def add_parser(sub) -> None:
@@ -32,6 +33,10 @@ def add_parser(sub) -> None:
                       help="simulation speed (default 1); [ and ] change it in the window")
     play.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV to race on")
     play.add_argument("--debug", action="store_true", help="start with the debug view (D) on")
+    play.add_argument("--antialias", default="auto", choices=ANTIALIAS,
+                      help="multisampling (smooth edges): auto (default: on unless the GL "
+                      "renderer draws on the CPU, as Mesa's llvmpipe does, where it costs "
+                      "about 40%% of the frame rate), on or off")
     play.add_argument("--headless", action="store_true",
                       help="no screen: run in pyglet's headless mode (EGL), for CI and pictures")
     play.add_argument("--ticks", type=int, default=1200,
@@ -73,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     result = launch(brain=brain, load=args.load, final=args.final, config=config, speed=speed,
                     track=track,
                     headless=args.headless, ticks=args.ticks, screenshot=args.screenshot,
-                    debug=args.debug)
+                    debug=args.debug, antialias=args.antialias)
     if result is not None:
         if "message" in result:
             raise RacerError(result["message"])

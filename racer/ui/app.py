@@ -59,7 +59,7 @@ class App(pyglet.window.Window):
     def __init__(self, options: AppOptions, visible: bool = True) -> None:
         super().__init__(max(options.width, MIN_WIDTH), max(options.height, MIN_HEIGHT),
                          caption="racer", resizable=True, visible=visible, vsync=False,
-                         config=gl_config())
+                         config=gl_config(options.antialias))
         self.set_minimum_size(MIN_WIDTH, MIN_HEIGHT)  # the panels' least room (layout.py)
         self.options = options
         pyglet.gl.glClearColor(0.11, 0.13, 0.15, 1.0)

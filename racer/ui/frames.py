@@ -50,7 +50,7 @@ class FrameRenderer:
         width, height = FRAME_SIZE
         try:
             self.window = pyglet.window.Window(width, height, caption="racer", visible=visible,
-                                               config=gl_config(multisample=False))
+                                               config=gl_config("off"))
         except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X
             raise RacerError(f"cannot open a window: {error}") from None
         self.camera = Camera()

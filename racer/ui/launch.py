@@ -10,12 +10,12 @@ from racer.errors import RacerError
 def launch(*, brain: str | None, load: str | None, config, speed, track, headless: bool,
            final: bool = False,
            ticks: int | None = None, screenshot: str | None = None,
-           debug: bool = False) -> dict | None:
+           debug: bool = False, antialias: str = "auto") -> dict | None:
     """Open the app. Headless: run ``ticks`` ticks (or draw the picker once) in frames of
     the wall clock's time, as the event loop's (``--speed 1`` is real time), save the
     screenshot, return the measured frames (a brain that learns by TD3 or DDPG: the
     episodes ended and the updates done); else run the event loop until the window
-    closes."""
+    closes. ``antialias``: multisampling, auto, on or off (display.gl_config)."""
     if screenshot is not None:
         shot = Path(screenshot)
         if shot.suffix.lower() != ".png" or not shot.parent.is_dir():
@@ -27,7 +27,7 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
     from racer.ui.app import App, AppOptions
 
     options = AppOptions(brain=brain, load=load, final=final, config=config, speed=speed,
-                         track=track)
+                         track=track, antialias=antialias)
     try:
         app = App(options, visible=not headless)
     except pyglet.window.NoSuchDisplayException as error:  # pragma: no cover - needs X

@@ -25,6 +25,9 @@ class AppOptions:
     runs: Path = Path("runs")
     width: int = 1280
     height: int = 720
+    antialias: str = "auto"
+    """Multisampling (racer play --antialias): auto (on unless the GL renderer is a
+    software one), on, off (racer/ui/display.py)."""
     race: RaceSetup | None = None
     """A race's line-up (racer race); None: the picker's race (the saved runs chosen on
     its card, else the newest)."""
