@@ -1,7 +1,8 @@
 """A view that fits any window (issue 26): the race page's panels never cover one another
-from the smallest window to 4K, no text is set below a readable size, the window keeps a
-least size, a bigger window shows the track larger, and each car's mark (its colour and
-number) is the one the leaderboard shows. Driven through the real App, headless."""
+from the smallest window to 4K, nor the followed car's readings (a small window keeps
+fewer panels), no text is set below a readable size, the window keeps a least size, a
+bigger window shows the track larger, and each car's mark (its colour and number) is the
+one the leaderboard shows. Driven through the real App, headless."""
 
 from __future__ import annotations
 
@@ -12,15 +13,20 @@ import pytest
 
 pyglet.options["headless"] = True
 
+from pyglet.window import key  # noqa: E402
+from test_window import make_app, press  # noqa: E402
+
 from racer.ui.app import App, AppOptions  # noqa: E402
 from racer.ui.panels import layout  # noqa: E402
 from racer.ui.panels.layout import (  # noqa: E402
+    LEAST_ROWS,
     MIN_HEIGHT,
     MIN_PT,
     MIN_SCALE,
     MIN_WIDTH,
     intersects,
     layout_panels,
+    plan_panels,
 )
 
 SIZES = [(640, 360), (1280, 720), (3840, 2160)]
@@ -46,9 +52,10 @@ def test_no_panel_covers_another_at_any_window_size(tmp_path, width, height):
     window = ea_window(tmp_path, width, height)
     panels = window.race.panels
     rects = panels.layout.rects()
-    assert {"hud", "leaderboard", "chart"} <= set(rects)
     if width >= 1280:  # room for every panel
         assert set(rects) == {"hud", "leaderboard", "chart", "network", "minimap"}
+    else:  # the smallest: the network panel alone in the bottom row
+        assert set(rects) == {"hud", "leaderboard", "network"}
     for (a, ra), (b, rb) in itertools.combinations(rects.items(), 2):
         assert not intersects(ra, rb), (a, ra, b, rb)
     for name, rect in rects.items():
@@ -57,7 +64,8 @@ def test_no_panel_covers_another_at_any_window_size(tmp_path, width, height):
     hud, board = panels.hud.panel, panels.leaderboard.panel
     assert (hud.x, hud.y, hud.width, hud.height) == pytest.approx(rects["hud"])
     assert (board.x, board.y, board.width, board.height) == pytest.approx(rects["leaderboard"])
-    assert panels.chart.panel.position == pytest.approx(rects["chart"][:2])
+    if "chart" in rects:
+        assert panels.chart.panel.position == pytest.approx(rects["chart"][:2])
     window.close()
 
 
@@ -67,7 +75,8 @@ def test_the_layout_leaves_out_what_has_no_room_rather_than_overlap():
                                                              [6, 12, 16]):
             s = max(MIN_SCALE, min(height / 720, width / 1000))
             hud = (450 * s, hud_lines * 20 * s)
-            out = layout_panels(width, height, s, hud, (380 * s, 200 * s), network, minimap)
+            plan = plan_panels(width, height, s, network, minimap)
+            out = layout_panels(width, height, s, hud, (380 * s, 200 * s), plan)
             rects = out.rects()
             for a, b in itertools.combinations(rects.values(), 2):
                 assert not intersects(a, b)
@@ -142,4 +151,48 @@ def test_the_headline_says_the_generation_and_the_best_score(tmp_path):
     assert hud.headline.text.startswith("generation 1   best 41")
     assert layout.intersects((hud.panel.x, hud.panel.y, hud.panel.width, hud.panel.height),
                              (hud.headline.x, hud.headline.y - 1, 1, 1))
+    window.close()
+
+
+def window_box(camera, box, width: int, height: int) -> tuple[float, float, float, float]:
+    """A box of the world (centre x, y, width, height, world px) as the window shows it
+    (x, y, width, height, window px)."""
+    (cx, cy, w, h), zoom, (fx, fy) = box, camera.magnification, camera.focus
+    x, y = (cx - camera.x) * zoom + width / 2 + fx, (cy - camera.y) * zoom + height / 2 + fy
+    return x - w * zoom / 2, y - h * zoom / 2, w * zoom, h * zoom
+
+
+def test_the_smallest_window_with_every_panel_on_leaves_the_followed_car_room(tmp_path):
+    window = make_app(tmp_path, width=MIN_WIDTH, height=MIN_HEIGHT, brain="ea")
+    page = window.race
+    press(window, key.D)  # the rays and their readings
+    press(window, key.V)  # the network panel
+    panels, world = page.panels, page.session.world
+    assert panels.show_network and panels.show_minimap  # the minimap is on from the start
+    while world.tick < 60:  # 1.5 s into the race: the camera has caught up with its car
+        window.run_frames(frames=10)
+    # the bottom row keeps the network panel, the leaderboard its leaders and the car
+    assert set(panels.layout.rects()) == {"hud", "leaderboard", "network"}
+    assert len(panels.leaderboard.cars) <= LEAST_ROWS + 1
+    # a third of the window is free of panels, the followed car in it
+    x, y, w, h = panels.free
+    assert w * h >= MIN_WIDTH * MIN_HEIGHT / 3
+    checked = 0
+    for _ in range(60):  # a second and more of driving, the readings changing
+        tick = world.tick
+        window.run_frames(frames=1)
+        if world.tick < tick:  # a new race: the camera glides to the next track's start
+            break
+        car = page.selected
+        cx, cy, _, _ = window_box(page.camera, (world.x[car], world.y[car], 0, 0),
+                                  MIN_WIDTH, MIN_HEIGHT)
+        assert x <= cx <= x + w and y <= cy <= y + h
+        boxes = page.scene.debug_view.boxes  # the five readings and the speed input
+        assert len(boxes) == 6
+        for box in boxes:
+            shown = window_box(page.camera, box, MIN_WIDTH, MIN_HEIGHT)
+            for name, rect in panels.layout.rects().items():
+                assert not intersects(shown, rect), (name, rect, shown)
+        checked += 1
+    assert checked >= 30
     window.close()

@@ -1,7 +1,9 @@
 """The race page's panels, drawn in window px over the world: the HUD (top left), the
 leaderboard (top right), the live chart (bottom right), the minimap (bottom left) and the
-selected car's network (V, beside the HUD). Each lays itself out from the window's size
-and ``scale`` every frame and rebuilds only what changed."""
+selected car's network (V, under the HUD), where racer/ui/panels/layout.py finds room for
+them and for the followed car (a small window keeps fewer panels, and fewer leaders on the
+board). Each lays itself out from the window's size and ``scale`` every frame and rebuilds
+only what changed."""
 
 from __future__ import annotations
 
@@ -15,7 +17,16 @@ from racer.race.lap_times import standings
 from racer.training.history import WINDOW
 from racer.ui.panels.chart import MAX_POINTS, LiveChart
 from racer.ui.panels.hud import Hud
-from racer.ui.panels.layout import MARGIN, PanelLayout, Rect, free_area, layout_panels
+from racer.ui.panels.layout import (
+    MARGIN,
+    PanelLayout,
+    Plan,
+    Rect,
+    free_area,
+    layout_panels,
+    leaderboard_rows,
+    plan_panels,
+)
 from racer.ui.panels.leaderboard import Leaderboard
 from racer.ui.panels.minimap import Minimap, view_rect
 from racer.ui.panels.network_view import Q_POINTS, NetworkPanel
@@ -23,7 +34,6 @@ from racer.ui.panels.network_view import Q_POINTS, NetworkPanel
 if TYPE_CHECKING:
     from racer.ui.pages.race import RacePage
 
-LEADERBOARD_ROWS = 8
 CHART_ROWS = MAX_POINTS + WINDOW
 """The newest history rows the chart needs (its 10-point averages look back)."""
 TRAINING_VIEW = ["", "TRAINING VIEW: the track is not drawn, so learning runs faster;",
@@ -52,10 +62,17 @@ class RacePanels:
         """TD3's twin Q values of the selected car, a point a frame that ticked."""
         self._q_for: tuple = ()
         self._q_tick = -1
-        self._free: tuple = ((), (0.0, 0.0))
-        """(the rects, the window's size) and the free area's centre from the window's."""
+        self._plan_for: tuple = ()
+        self._free: tuple = ()
+        """(the rounded rects, the window's size) that ``free`` was found for."""
         self.layout: PanelLayout | None = None
         """Where the panels went in the last frame drawn (racer/ui/panels/layout.py)."""
+        self.plan, self.rows = Plan(), leaderboard_rows(720, 1.0, False)
+        """Which panels the window's size leaves room for (layout.plan_panels); the
+        leaders the leaderboard shows (layout.leaderboard_rows)."""
+        self.free: Rect = (0.0, 0.0, 1.0, 1.0)
+        """The roomiest part of the window that no panel covers, where the followed car
+        shows (layout.free_area of the panels' rectangles to 32 px: no jitter), window px."""
 
     def draw(self, page: RacePage, lines: list[str], width: int, height: int,
              scale: float) -> None:
@@ -65,6 +82,11 @@ class RacePanels:
         world = page.session.world
         if page.training_view:
             lines = lines + TRAINING_VIEW
+        key = (width, height, scale, self.show_network, self.show_minimap)
+        if self._plan_for != key:  # (lays the panels out a few times: only on a change)
+            self.plan = plan_panels(*key)
+            self.rows = leaderboard_rows(height, scale, self.plan.compact)
+            self._plan_for = key
         self.hud.update(lines, page.message, width, height, scale,
                         headline(page.kind.unit, page.session))
         race = page.lap_times.race_best
@@ -73,8 +95,7 @@ class RacePanels:
                                 page.lap_times.run_best)
         self.layout = layout = layout_panels(
             width, height, scale, (self.hud.panel.width, self.hud.panel.height),
-            (self.leaderboard.panel.width, self.leaderboard.height), self.show_network,
-            self.show_minimap)
+            (self.leaderboard.panel.width, self.leaderboard.height), self.plan)
         self.hud.draw()
         self.leaderboard.draw()
         if layout.chart is not None:
@@ -90,10 +111,11 @@ class RacePanels:
                 *layout.minimap, scale)
             self.minimap.draw()
         rects = tuple(tuple(32 * round(v / 32) for v in r) for r in layout.rects().values())
-        if self._free[0] != (rects, width, height):  # (slow-ish: only when panels move)
-            x, y, w, h = free_area(list(rects), width, height)  # (rounded: no jitter)
-            self._free = ((rects, width, height), (x + w / 2 - width / 2, y + h / 2 - height / 2))
-        page.camera.focus = self._free[1]
+        if self._free != (rects, width, height):  # (slow-ish: only when panels move)
+            self.free = free_area(list(rects), width, height)
+            self._free = (rects, width, height)
+        x, y, w, h = self.free
+        page.camera.focus = (x + w / 2 - width / 2, y + h / 2 - height / 2)
 
     def draw_network(self, page: RacePage, rect: Rect, scale: float) -> None:
         """The selected car's network, its inputs and outputs live; TD3's Q values over the
@@ -113,19 +135,19 @@ class RacePanels:
                             q_history=self.q_history, lineage=lineage(brain, car))
         self.network.draw()
 
-    @staticmethod
-    def standings(page: RacePage) -> list[dict]:
-        """The leaderboard's rows: the leaders and the selected car; in a race of several
-        drivers, with their names, in the order of its results (RaceRecord.standings)."""
+    def standings(self, page: RacePage) -> list[dict]:
+        """The leaderboard's rows: the leaders (``rows`` of them: fewer in a short window)
+        and the selected car; in a race of several drivers, with their names, in the order
+        of its results (RaceRecord.standings)."""
+        world, top, also = page.session.world, self.rows, page.selected
         if page.record is not None:  # the results' order: finished cars first, by time
-            return page.record.standings(page.session.world, top=LEADERBOARD_ROWS,
-                                         also=page.selected)
-        return standings(page.session.world, page.lap_times, top=LEADERBOARD_ROWS,
-                         also=page.selected)
+            return page.record.standings(world, top=top, also=also)
+        return standings(world, page.lap_times, top=top, also=also)
 
     def map_click(self, x: float, y: float) -> tuple[float, float] | None:
         """The world point under a click on the minimap, if it shows and was hit."""
-        return self.minimap.world_point(x, y) if self.show_minimap else None
+        shown = self.layout is not None and self.layout.minimap is not None
+        return self.minimap.world_point(x, y) if shown else None
 
     def delete(self) -> None:
         self.minimap.delete()
