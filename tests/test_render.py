@@ -155,12 +155,13 @@ def test_deleted_track_view_draws_nothing(window, track):
 # ----------------------------------------------------------------------------- the cars
 
 
-def _car_contrast(window, track, alive: bool, angle: float = 0.0) -> np.ndarray:
+def _car_contrast(window, track, alive: bool, angle: float = 0.0,
+                  marks: bool = True) -> np.ndarray:
     """Per-pixel change a car at checkpoint 2 makes on the track, viewed at zoom 2."""
     x, y = track.checkpoints[2]
     set_view(window, 2.0, x, y)
     road = render.TrackDrawing(track)
-    cars = render.CarsView(1)
+    cars = render.CarsView(1, marks=marks)
     background = frame(window, road)
     cars.update(np.array([x]), np.array([y]), np.array([angle]), np.array([alive]))
     img = frame(window, road, cars)
@@ -171,8 +172,58 @@ def _car_contrast(window, track, alive: bool, angle: float = 0.0) -> np.ndarray:
 
 def test_crashed_car_is_drawn_fainter_than_a_live_one(window, track):
     live = _car_contrast(window, track, alive=True).sum()
-    crashed = _car_contrast(window, track, alive=False).sum()
+    crashed = _car_contrast(window, track, alive=False, marks=False).sum()  # the ghost's
     assert 0 < crashed < 0.5 * live
+
+
+def _around(img: np.ndarray, to_pixel: ToPixel, x: float, y: float, r0: float, r1: float,
+            s: float) -> np.ndarray:
+    """The pixels of ``img`` from ``r0`` to ``r1`` world px of (x, y), at scale ``s``."""
+    col, row = to_pixel(x, y)
+    rows, cols = np.mgrid[:H, :W]
+    d = np.hypot(cols - col, rows - row) / s
+    return img[(d >= r0) & (d <= r1)]
+
+
+def test_a_finished_car_is_drawn_finished_and_a_crashed_one_crashed(window, track):
+    """Car 0 (red) crashed, car 1 (blue) finished (parked: not alive either), car 2
+    racing, side by side: the finished car in full colour inside a chequered ring, the
+    crashed one faded under a red cross, the racing car with neither."""
+    world = spread_world(track, 3)
+    world.x[:] = world.x[0] + np.array([0.0, 160.0, 320.0])
+    world.y[:] = world.y[0]
+    world.angle[:] = 0.0
+    s = 1.2
+    to_pixel = set_view(window, s, world.x[1], world.y[1])
+    cars = render.CarsView(3)
+    alive, finished = np.array([False, False, True]), np.array([False, True, False])
+    cars.update(world.x, world.y, world.angle, alive, finished=finished)
+    img = frame(window, cars)
+    assert cars.marked.tolist() == [cars.CRASHED, cars.FINISHED, 0]
+    assert [sprite.color[3] for sprite in cars.sprites] == [render.CRASHED_OPACITY, 255, 255]
+
+    def near(i: int, r0: float, r1: float, colours, tol: int) -> float:
+        return share_near(_around(img, to_pixel, world.x[i], world.y[i], r0, r1, s)[None],
+                          colours, tol)
+
+    chequer = [render.FLAG_DARK, render.FLAG_LIGHT]
+    ring = render.FLAG_RADII[0] + 1, render.FLAG_RADII[-1] - 1
+    assert near(1, *ring, chequer, 20) > 0.8  # a ring of black and white squares
+    assert near(1, *ring, [render.FLAG_DARK], 20) > 0.3
+    assert near(0, *ring, chequer, 20) < 0.05 and near(2, *ring, chequer, 20) < 0.05
+    cross = 0, render.CROSS_ARM
+    assert near(0, *cross, [render.CROSS], 30) > 0.05  # red bars over the faded red car
+    assert near(1, *cross, [render.CROSS], 30) == near(2, *cross, [render.CROSS], 30) == 0
+    cars.update(world.x, world.y, world.angle, alive)  # not told who finished: crashed
+    img = frame(window, cars)
+    assert cars.marked.tolist() == [cars.CRASHED, cars.CRASHED, 0]
+    assert near(1, *cross, [render.CROSS], 30) > 0.05
+    cars.update(world.x, world.y, world.angle, np.ones(3, bool))  # all racing again
+    img = frame(window, cars)
+    assert cars.marked.tolist() == [0, 0, 0]
+    assert near(0, *cross, [render.CROSS_EDGE], 10) == 0
+    assert near(1, *ring, [render.FLAG_DARK], 10) == 0
+    cars.delete()
 
 
 @pytest.mark.parametrize("angle", [30.0, -30.0, 120.0])

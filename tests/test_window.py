@@ -650,3 +650,74 @@ def test_the_race_card_s_time_limit_and_runs_race_and_a_broken_run_sits_out(tmp_
     press(window, key.ENTER)
     assert window.race.session.brain.names == ["pursuit", "you"]
     window.close()
+
+
+def test_a_finished_car_is_drawn_finished_and_a_crashed_one_crashed(tmp_path):
+    """Pursuit finishes, you crash at once (Up and Left held): the race is over when the
+    winner finishes, and its car is drawn in full colour in a chequered ring, yours faded
+    under a cross (render.CarsView's marks)."""
+    from racer.ui.app import RaceSetup
+    from racer.ui.world import render
+
+    race = next(k.name for k in registry.BRAINS if k.races)
+    window = make_app(tmp_path, brain=race, width=640, height=360,
+                      race=RaceSetup((), True, True, 1, time_limit_s=30))
+    world, record = window.race.session.world, window.race.record
+    assert world.max_ticks == 30 * 40  # racer race --time-limit 30
+    assert "of 30 s" in "\n".join(window.race.status_lines())
+    you = window.race.session.brain.keyboard_car
+    pursuit = 1 - you
+    through_countdown(window)
+    window.dispatch_event("on_key_press", key.UP, 0)
+    window.dispatch_event("on_key_press", key.LEFT, 0)
+    window.race.speed_index = SPEEDS.index(8)
+    while window.race.waiting != "finished":
+        window.run_frames(frames=10)
+    assert record.finished.tolist() == [pursuit == 0, pursuit == 1] and not world.alive.any()
+    assert world.tick == record.first_finish  # no one left racing: no grace to wait
+    cars = window.race.scene.cars_view
+    assert cars.marked[pursuit] == cars.FINISHED and cars.marked[you] == cars.CRASHED
+    assert cars.sprites[pursuit].color[3] == 255  # full colour, parked
+    assert cars.sprites[you].color[3] == render.CRASHED_OPACITY
+    assert "the race lasted" in window.overlay.text and "(time limit 30 s)" in window.overlay.text
+    window.close()
+
+
+def standing_save(tmp_path):
+    """An original-game save whose car never moves: throttle 0, steer 0 (a stalled car)."""
+    save = tmp_path / "still.json"
+    save.write_text(json.dumps({"settings": {"name": "still", "shape": [6, 4, 2]},
+                                "weights": [np.ones((6, 4)).tolist(), [[0.0, -100.0]] * 4]}))
+    return save
+
+
+def test_follow_the_leader_stays_with_the_race_after_the_winner_parks(tmp_path):
+    """A stalled car and the pursuit driver: the camera follows the leader, holds on the
+    winner as it finishes, goes on to the car still racing, and at the finish screen is on
+    the winner again; the HUD's camera line says each."""
+    window = race_window(tmp_path, [standing_save(tmp_path)])
+    world, record = window.race.session.world, window.race.record
+    assert window.race.session.brain.names == ["still", "pursuit"]
+    press(window, key.RIGHT)
+    assert "camera: car 2 (Up: the leader)" in window.race.status_lines()
+    press(window, key.UP)
+    at_max(window)
+    window.race.speed_index = SPEEDS.index(8)
+    through_countdown(window)
+    window.run_frames(frames=5)
+    assert window.race.selected == 1 and "camera: car 2, the leader" in window.race.status_lines()
+    while not record.finished.any():
+        window.run_frames(frames=1)
+    assert window.race.selected == 1  # the winner's finish, seen
+    assert "camera: car 2, finished 1st; next the leader still racing" in \
+        window.race.status_lines()
+    while world.tick < record.first_finish + 2 * 40 + 10:
+        window.run_frames(frames=1)
+    assert window.race.selected == 0  # the race goes on behind the parked winner
+    assert "camera: car 1, the leader still racing" in window.race.status_lines()
+    while window.race.waiting != "finished":
+        window.run_frames(frames=10)
+    assert world.alive[0] and world.tick == record.first_finish + 10 * 40  # the grace
+    window.run_frames(frames=1)
+    assert window.race.selected == 1 and "camera: car 2, the winner" in window.race.status_lines()
+    window.close()

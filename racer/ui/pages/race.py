@@ -38,6 +38,7 @@ from racer.ui.panels.minimap import fit_track
 from racer.ui.panels.race_panels import RacePanels
 from racer.ui.runs import WindowRun
 from racer.ui.world.camera import Camera
+from racer.ui.world.render import FLAG_RADII
 from racer.ui.world.scene import RaceScene
 from racer.ui.world.worldtext import TextClock
 from racer.world import TICKS_PER_SECOND
@@ -67,6 +68,9 @@ COUNTDOWN_FONT = 110
 """The countdown's font size at scale 1 (a third of a 720 px window's height)."""
 FINISH_FONT = 44
 """The size, in world px, of a finished car's place and time over it."""
+FINISH_HOLD_S = 2.0
+"""Seconds of race time the camera, following the leader, stays on a car that has just
+finished (its place and time over it), before it goes on to the leader still racing."""
 
 
 class RacePage:
@@ -196,7 +200,7 @@ class RacePage:
             self.show_results()  # after F1's help: the finish screen again, not half of it
         world = self.session.world
         if self.follow_leader:
-            self.selected = world.leader
+            self.selected = self.leader()
         self.selected %= world.n_cars
         self.camera.follow(world.x[self.selected], world.y[self.selected], dt)
 
@@ -236,7 +240,8 @@ class RacePage:
             self.app.view = self.camera.view(width, height)
             ghost = self.ghost.pose(world) if self.ghost is not None else None
             self.scene.draw(world, self.selected, self.labels, self.debug,
-                            self.camera.magnification, ghost, scale=scale)
+                            self.camera.magnification, ghost, scale=scale,
+                            finished=self.finished())
             self.draw_finished(world)
             self.app.view = Mat4()
         if time.perf_counter() > self._message_until:
@@ -245,6 +250,14 @@ class RacePage:
             self._status, self._dirty_status = self.status_lines(), False
         self.panels.draw(self, self._status, width, height, scale)
         self.draw_countdown(width, height, scale)
+
+    def finished(self) -> np.ndarray | None:
+        """(N,) bool: the cars that have finished this race of several drivers; None in
+        other runs (or before the race's record has begun)."""
+        record = self.record
+        if record is None or len(record.finished_at) != self.session.world.n_cars:
+            return None
+        return record.finished
 
     def draw_finished(self, world) -> None:
         """Over each car parked at the finish, in world px: its place and time, "1  12.3 s"."""
@@ -261,7 +274,7 @@ class RacePage:
                 label = self._finish_labels[car] = pyglet.text.Label(
                     text, font_size=FINISH_FONT, weight="bold", anchor_x="center",
                     anchor_y="bottom", color=(255, 215, 70, 255))
-            label.x, label.y = float(world.x[car]), float(world.y[car]) + 45
+            label.x, label.y = float(world.x[car]), float(world.y[car]) + FLAG_RADII[-1] + 6
             label.draw()
 
     def draw_countdown(self, width: int, height: int, scale: float) -> None:
@@ -285,12 +298,56 @@ class RacePage:
             "R: again on this track   any key: a new track   Esc: the picker")
 
     def status_lines(self) -> list[str]:
+        """The HUD's lines (panels.hud.race_status), in a race of several drivers with the
+        camera's line after the followed car's."""
         speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
-        return race_status(self.kind.title, self.kind.unit, self.session, self.selected,
-                           speed, self.pacer.fps, self.paused,
-                           self.debug and not self.panels.show_network,  # (it shows them)
-                           self.run_dir, self.model,
-                           None if self.record is None else self.record.finished_at >= 0)
+        lines = race_status(self.kind.title, self.kind.unit, self.session, self.selected,
+                            speed, self.pacer.fps, self.paused,
+                            self.debug and not self.panels.show_network,  # (it shows them)
+                            self.run_dir, self.model, self.finished())
+        if self.finished() is not None:
+            car = f"car {self.selected + 1}:"
+            at = next((i + 1 for i, line in enumerate(lines) if line.startswith(car)),
+                      len(lines))
+            lines.insert(at, self.camera_line())
+        return lines
+
+    def leader(self) -> int:
+        """The car "follow the leader" follows: the world's leader; in a race of several
+        drivers the leading car still racing (a finished car is parked: the race goes on
+        behind it), but a car it followed that has just finished for FINISH_HOLD_S, and
+        once the race is over (no car races, or the grace or the time limit ran out), the
+        winner."""
+        world, finished = self.session.world, self.finished()
+        if finished is None:
+            return world.leader
+        record, car = self.record, self.selected % world.n_cars
+        order = record.order(world)
+        racing = [c for c in order if world.alive[c]]  # parked cars are not alive
+        if not racing or self.waiting == "finished":  # the race is over: its winner
+            return order[0]
+        if (finished[car] and world.tick - record.finished_at[car]
+                < FINISH_HOLD_S * TICKS_PER_SECOND):
+            return car  # its finish, seen
+        return racing[0]
+
+    def camera_line(self) -> str:
+        """What the camera shows, in words: the HUD's line in a race of several drivers."""
+        car, world, finished = self.selected, self.session.world, self.finished()
+        if self.camera.free:
+            return "camera: free (drag it; C follows again)"
+        if not self.follow_leader:
+            return ("camera: your car" if car == self.driver_car
+                    else f"camera: car {car + 1} (Up: the leader)")
+        if finished[car]:
+            place = self.record.order(world).index(car) + 1
+            if (world.alive & ~finished).any() and self.waiting != "finished":
+                return (f"camera: car {car + 1}, finished {ordinal(place)}; next the leader "
+                        "still racing")
+            return f"camera: car {car + 1}, the winner" if place == 1 else \
+                f"camera: car {car + 1}, finished {ordinal(place)}"
+        return f"camera: car {car + 1}, the leader" + (
+            " still racing" if finished.any() else "")
 
     def standings(self) -> list[dict]:
         """The leaderboard's rows (RacePanels.standings)."""
@@ -415,7 +472,7 @@ class RacePage:
 
     def follow_the_leader(self) -> None:
         self.follow_leader, self.camera.free = True, False
-        self.selected = self.session.world.leader
+        self.selected = self.leader()
 
     # ------------------------------------------------------------------ KEYMAP: tracks
 
@@ -515,6 +572,12 @@ class RacePage:
         self.countdown = max(0.0, self.countdown - dt)
         if self.countdown == 0:
             self._go_until = time.perf_counter() + GO_SHOWN
+
+
+def ordinal(n: int) -> str:
+    """1st, 2nd, 3rd, 4th ... 11th, 12th, 13th ... 21st."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def track_name(track) -> str:

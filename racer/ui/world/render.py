@@ -10,7 +10,9 @@ triangle builders it draws with. Each view owns one ``pyglet.graphics.Batch``:
   kerbs on the bends, the chequered start line), one vertex list built once per track and
   drawn in one call;
 - :class:`CarsView`: N tinted car sprites, the selected car's highlight ring and optional
-  labels, moved from the world's arrays each frame without making new shapes;
+  labels, moved from the world's arrays each frame without making new shapes; a car that
+  finished a race in full colour inside a chequered ring, a crashed one faded under a red
+  cross;
 - :class:`DebugView`: the walls as thin lines, every checkpoint as a dot, the selected
   car's next checkpoint, its 5 rays to where they hit with their readings, its crash disc.
 
@@ -86,6 +88,12 @@ HIT: Colour = (255, 64, 64, 255)
 DEBUG_WALL: Colour = (20, 24, 32, 255)
 HIGHLIGHT: Colour = (255, 220, 40, 255)
 """The ring round the selected car."""
+FLAG_DARK: Colour = (24, 24, 28, 255)
+FLAG_LIGHT: Colour = (250, 250, 250, 255)
+"""The squares of the chequered ring round a car that finished (a finish flag's)."""
+CROSS: Colour = (235, 40, 40, 255)
+CROSS_EDGE: Colour = (20, 20, 24, 235)
+"""The cross over a crashed car, and its dark edge (it reads on a red car and on kerbs)."""
 
 CAR_COLOURS: tuple[Colour, ...] = (
     (230, 57, 70),    # red
@@ -102,7 +110,16 @@ CAR_COLOURS: tuple[Colour, ...] = (
 """Tints of the (white) car sprite, car i takes ``CAR_COLOURS[i % 10]``."""
 
 CRASHED_OPACITY = 70
-"""Opacity (of 255) of a crashed car."""
+"""Opacity (of 255) of a crashed car (a finished one, parked, keeps its full colour)."""
+FLAG_RADII = (38.0, 47.0, 56.0)
+"""The chequered ring's two rows of squares, from and to these radii, world px: clear of
+the car's sprite (its corners are 37 px from its centre)."""
+FLAG_SQUARES = 26
+"""Squares a row of the chequered ring (about 11 px long on its middle circle)."""
+CROSS_ARM = 27.0
+"""Half the length of each bar of a crashed car's cross, along the diagonals, world px."""
+CROSS_WIDTH, CROSS_EDGE_WIDTH = 7.0, 13.0
+"""Widths of the cross's bars and of the dark bars under them, world px."""
 EDGE_WIDTH = 6.0
 """Width of the white line along each wall, on the road side, px."""
 KERB_WIDTH = 18.0
@@ -164,6 +181,32 @@ def track_mesh(track: Track) -> Mesh:
     return mesh
 
 
+def flag_ring() -> tuple[np.ndarray, np.ndarray]:
+    """The chequered ring round a finished car, about (0, 0): two rows of FLAG_SQUARES
+    squares between FLAG_RADII, dark and light in turn, each row's offset by one; the
+    triangles (T, 3, 2) and their colours (T, 4)."""
+    a = np.linspace(0.0, 2.0 * math.pi, FLAG_SQUARES, endpoint=False)
+    u = np.stack([np.cos(a), np.sin(a)], axis=1)
+    tris, dark = [], []
+    for row, (inner, outer) in enumerate(zip(FLAG_RADII[:-1], FLAG_RADII[1:], strict=True)):
+        tris.append(closed_strip(u * outer, u * inner))
+        dark.append(np.repeat((np.arange(FLAG_SQUARES) + row) % 2 == 0, 2))
+    dark = np.concatenate(dark)[:, None]
+    return np.concatenate(tris), np.where(dark, rgba(FLAG_DARK), rgba(FLAG_LIGHT))
+
+
+def crash_cross() -> tuple[np.ndarray, np.ndarray]:
+    """The cross over a crashed car, about (0, 0): two red bars along the diagonals over
+    two wider dark ones; the triangles (T, 3, 2) and their colours (T, 4)."""
+    d = CROSS_ARM / math.sqrt(2.0)
+    starts, ends = np.array([[-d, -d], [-d, d]]), np.array([[d, d], [d, -d]])
+    edge = segments_as_lines(starts, ends, CROSS_EDGE_WIDTH)
+    bars = segments_as_lines(starts, ends, CROSS_WIDTH)
+    colours = np.vstack([np.tile(rgba(CROSS_EDGE), (len(edge), 1)),
+                         np.tile(rgba(CROSS), (len(bars), 1))])
+    return np.concatenate([edge, bars]), colours
+
+
 def _start_line(track: Track) -> tuple[np.ndarray, np.ndarray]:
     """The chequered band across gate 0: two rows of squares, centred on the gate."""
     g_left, g_right = np.asarray(track.gates[0], dtype=float)
@@ -209,7 +252,9 @@ class TrackDrawing:
 class CarsView:
     """N car sprites, updated from the world's arrays each frame (no per-frame allocation
     of shapes): car i tinted ``CAR_COLOURS[i % len(CAR_COLOURS)]``, crashed cars faded to
-    ``CRASHED_OPACITY``, the selected car ringed, optional labels above them, decluttered."""
+    ``CRASHED_OPACITY`` under a red cross, cars that finished a race in full colour inside
+    a chequered ring (``marks``; off for the ghost, which is only translucent), the
+    selected car ringed, optional labels above them, decluttered."""
 
     RING_RADIUS = 44.0
     LABEL_OFFSET = 52.0
@@ -220,11 +265,27 @@ class CarsView:
     """Size of the number on each car (``numbers``), points at scale 1: the car's mark is
     its colour and this number, as the leaderboard shows it."""
 
-    def __init__(self, n_cars: int) -> None:
+    SELECTED_FINISHED = (FLAG_RADII[-1] + 6.0) / RING_RADIUS
+    """The highlight ring of a selected car that finished, this much larger: round its
+    chequered ring."""
+
+    def __init__(self, n_cars: int, *, marks: bool = True) -> None:
         self.n_cars = n_cars
         self.batch = pyglet.graphics.Batch()
         ring_group = MeshGroup(flat_shader(), order=0)
         car_group = pyglet.graphics.Group(order=1)
+        self.marked = np.zeros(n_cars, dtype=np.int8)
+        """Each car's mark as last drawn: 0 none (racing), FINISHED or CRASHED."""
+        self._marks, self._mark_at = None, np.full((n_cars, 2), np.nan)
+        if marks:  # above the cars, under their numbers: one vertex list for all cars
+            shapes = [flag_ring(), crash_cross()]
+            mesh = Mesh()
+            for tris, colours in shapes:
+                for _ in range(n_cars):
+                    mesh.add(tris, colours)
+            self._mark_shapes = [tris.astype(np.float64) for tris, _ in shapes]
+            self._marks = DynamicMesh(mesh, self.batch, MeshGroup(flat_shader(), order=3))
+            self._place_marks(np.zeros(n_cars, dtype=np.int8), self._mark_at)
         image = load_image("car.png")
         image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
         self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
@@ -246,34 +307,60 @@ class CarsView:
         self._scale = 1.0
         self._state = np.full((4, n_cars), np.nan)  # x, y, angle, alive as last drawn
 
+    FINISHED, CRASHED = 1, 2
+
+    def _place_marks(self, marked: np.ndarray, at: np.ndarray) -> None:
+        """The chequered rings of the FINISHED cars and the crosses of the CRASHED at ``at``
+        (N, 2), the others' out of sight; written only when a mark changed or moved."""
+        self.marked, self._mark_at = marked, at
+        if self._marks is None:
+            return
+        frames = []
+        for kind, shape in zip((self.FINISHED, self.CRASHED), self._mark_shapes, strict=True):
+            where = np.where((marked == kind)[:, None], at, 1e9)  # (N, 2)
+            frames.append(shape[None] + where[:, None, None, :])
+        self._marks.set(np.concatenate([f.reshape(-1, 2) for f in frames]))
+
     def update(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray, alive: np.ndarray,
                selected: int | None = None, labels: dict[int, str] | list[str] | None = None,
                *, zoom: float = 1.0, scale: float = 1.0, numbers: bool = False,
-               avoid: np.ndarray | None = None) -> None:
+               avoid: np.ndarray | None = None, finished: np.ndarray | None = None) -> None:
         """Move the sprites to the cars: ``x, y`` px, ``angle`` degrees CCW, ``alive`` bool,
-        each ``(N,)``; ring car ``selected``. ``labels``: car -> text, highest priority
-        first (a list: car i -> ``labels[i]``), each shown unless its box at ``zoom`` (window
-        px per world px) overlaps one before it. ``numbers``: each car's number on it (the
-        selected car's, then the live cars', shown where they do not overlap). Text is
-        ``scale`` times its size at 1280 x 720 (never under layout.MIN_PT); ``avoid``: boxes
-        (B, 4) of centre x, y, width, height, world px, that labels and numbers keep clear
-        of (the debug view's readings). Only sprites whose state changed move."""
+        each ``(N,)``; ``finished`` (N,) bool: the cars that finished a race (parked, not
+        alive, yet not crashed: full colour in a chequered ring; the other cars not alive
+        are crashed: faded under a cross); ring car ``selected``. ``labels``: car -> text,
+        highest priority first (a list: car i -> ``labels[i]``), each shown unless its box
+        at ``zoom`` (window px per world px) overlaps one before it. ``numbers``: each
+        car's number on it (the selected car's, then the live and finished cars', shown
+        where they do not overlap). Text is ``scale`` times its size at 1280 x 720 (never
+        under layout.MIN_PT); ``avoid``: boxes (B, 4) of centre x, y, width, height, world
+        px, that labels and numbers keep clear of (the debug view's readings). Only
+        sprites whose state changed move."""
         new = np.stack([np.asarray(x, float), np.asarray(y, float),
                         np.asarray(angle, float), np.asarray(alive, float)])
         if new.shape != (4, self.n_cars):
             raise ValueError(f"expected arrays of {self.n_cars} cars, got shape {new.shape[1:]}")
-        changed = np.flatnonzero((new != self._state).any(axis=0))
+        done = (np.zeros(self.n_cars, dtype=bool) if finished is None
+                else np.asarray(finished, dtype=bool) & (new[3] == 0))
+        marked = np.where(done, self.FINISHED, np.where(new[3] == 0, self.CRASHED, 0))
+        changed = np.flatnonzero((new != self._state).any(axis=0) | (marked != self.marked))
         for i in changed.tolist():
             sprite = self.sprites[i]
-            xi, yi, ai, li = new[:, i].tolist()
+            xi, yi, ai, _ = new[:, i].tolist()
             sprite.position = (xi, yi, 0.0)
             sprite.rotation = -ai  # pyglet rotates sprites clockwise
-            if li != self._state[3, i]:
-                r, g, b, _ = self._tints[i]
-                sprite.color = (r, g, b, 255 if li else CRASHED_OPACITY)
+            r, g, b, _ = self._tints[i]
+            colour = (r, g, b, CRASHED_OPACITY if marked[i] == self.CRASHED else 255)
+            if sprite.color != colour:
+                sprite.color = colour
         self._state = new
+        at = new[:2].T
+        moved = (marked > 0) & (at != self._mark_at).any(axis=1)
+        if (marked != self.marked).any() or moved.any():  # a mark came, went or moved
+            self._place_marks(marked.astype(np.int8), at.copy())
         if selected is not None and 0 <= selected < self.n_cars:
-            self._ring.set(self._ring_shape + new[:2, selected])
+            grow = self.SELECTED_FINISHED if marked[selected] == self.FINISHED else 1.0
+            self._ring.set(self._ring_shape * grow + new[:2, selected])
         else:
             self._ring.set(self._ring_shape + 1e9)
         if isinstance(labels, list | tuple):
@@ -287,12 +374,13 @@ class CarsView:
         avoid = np.zeros((0, 4)) if avoid is None else np.asarray(avoid, dtype=float)
         ranks = self._update_labels(new, labels or {}, zoom, avoid)
         if numbers:  # clear of the readings and of the rank labels shown
-            self._update_numbers(new, changed, selected, zoom, np.vstack([avoid, ranks]))
+            self._update_numbers(new, changed, selected, zoom, np.vstack([avoid, ranks]),
+                                 marked == self.CRASHED)
         elif self.numbers:
             self._set_numbers_shown(np.zeros(self.n_cars, dtype=bool))
 
     def _update_numbers(self, state: np.ndarray, changed: np.ndarray, selected: int | None,
-                        zoom: float, avoid: np.ndarray) -> None:
+                        zoom: float, avoid: np.ndarray, crashed: np.ndarray) -> None:
         if not self.numbers:
             font = readable(self.NUMBER_FONT * self._scale)
             self.numbers = [WorldText(self.batch, 4, font_size=font, weight="bold",
@@ -307,8 +395,9 @@ class CarsView:
         if not self._number_clock.due(selected != self._number_for):
             return  # which numbers show: 10 times a second
         self._number_for = selected
-        # the selected car first, then the live cars, then the crashed: who shows on a pile
-        order = np.lexsort((np.arange(self.n_cars), state[3] == 0))
+        # the selected car first, then the live and finished cars, then the crashed: who
+        # shows on a pile
+        order = np.lexsort((np.arange(self.n_cars), crashed))
         if selected is not None and 0 <= selected < self.n_cars:
             order = np.concatenate([[selected], order[order != selected]])
         px = readable(self.NUMBER_FONT * self._scale) * PT
@@ -352,13 +441,14 @@ class CarsView:
         self.batch.draw()
 
     def delete(self) -> None:
-        """Free the sprites, labels and ring."""
+        """Free the sprites, labels, ring and marks."""
         for item in [*self.sprites, *self.labels.values(), *self.numbers]:
             item.delete()
         self.sprites, self.labels, self.numbers = [], {}, []
-        if self._ring is not None:
-            self._ring.delete()
-            self._ring = None
+        for mesh in (self._ring, self._marks):
+            if mesh is not None:
+                mesh.delete()
+        self._ring = self._marks = None
 
 
 def declutter_around(avoid: np.ndarray, x, y, widths, heights) -> np.ndarray:

@@ -10,7 +10,7 @@ from racer.ui.world.render import CarsView, DebugView, TrackDrawing
 from racer.world import World
 
 GHOST_ALIVE = np.array([False])
-"""The ghost is drawn as a crashed car is: translucent."""
+"""The ghost is drawn as a crashed car is: translucent (without its cross)."""
 LABELLED_LEADERS = 3
 """Cars labelled with their rank besides the selected one."""
 
@@ -51,15 +51,17 @@ class RaceScene:
         return True
 
     def draw(self, world: World, selected: int, labels: bool, debug: bool,
-             zoom: float, ghost=None, scale: float = 1.0) -> None:
+             zoom: float, ghost=None, scale: float = 1.0,
+             finished: np.ndarray | None = None) -> None:
         """``ghost``: your best lap's car, (x, y, angle), drawn translucent; or None;
-        ``zoom``: window px per world px; ``scale``: the text's (1 at 1280 x 720). Every car
-        carries its number, as the leaderboard shows it."""
+        ``zoom``: window px per world px; ``scale``: the text's (1 at 1280 x 720);
+        ``finished``: (N,) bool, the cars that finished a race (drawn as finished, not as
+        crashed), or None. Every car carries its number, as the leaderboard shows it."""
         self.sync(world)
         self.track_view.draw()
         if ghost is not None:
             if self.ghost_view is None:
-                self.ghost_view = CarsView(1)
+                self.ghost_view = CarsView(1, marks=False)
             self.ghost_view.update(ghost[:1], ghost[1:2], ghost[2:3], GHOST_ALIVE)
             self.ghost_view.draw()
         if debug:  # first: the cars' labels keep clear of its readings
@@ -67,7 +69,8 @@ class RaceScene:
         self.cars_view.update(world.x, world.y, world.angle, world.alive, selected,
                               rank_labels(world, selected) if labels else None, zoom=zoom,
                               scale=scale, numbers=True,
-                              avoid=self.debug_view.boxes if debug else None)
+                              avoid=self.debug_view.boxes if debug else None,
+                              finished=finished)
         self.cars_view.draw()
         if debug:
             self.debug_view.draw()
