@@ -6,8 +6,10 @@ The map keeps the track's proportions: world px ``(X, Y)`` lands at window px
 ``(ox + (X - xmin) * s, oy + (Y - ymin) * s)``, with ``(xmin, ymin)`` from
 ``track.bounds`` and ``s`` the largest scale that fits the bounds in the box less a margin,
 the track centred in it. The track's triangles are rebuilt only when the track, the box or
-the scale change; each frame only the dots, the selected car's mark and the camera's
-rectangle move (one write each), and the dots' colours change only when a car crashes.
+the scale change; a frame in which a car moved or the camera did rewrites the dots, the
+selected car's mark and the camera's rectangle (one memory copy each; a frame without a
+tick, the camera still, writes nothing), and the dots' colours change only when a car
+crashes.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from racer.ui.world.mesh import (
     rgba,
     ring,
     segments_as_lines,
+    write,
 )
 from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT
 
@@ -73,6 +76,12 @@ def fit_track(track: Track, width: float, height: float,
     return (x0 + x1) / 2, (y0 + y1) / 2, float(zoom)
 
 
+def _same(a: tuple, b: tuple) -> bool:
+    """Whether two tuples of arrays and plain values hold the same values."""
+    return all(np.array_equal(u, v) if isinstance(u, np.ndarray) else u == v
+               for u, v in zip(a, b, strict=True))
+
+
 def _outline(x0: float, y0: float, x1: float, y1: float, width: float) -> np.ndarray:
     """``(8, 3, 2)`` triangles: the four sides of a rectangle as lines ``width`` px wide."""
     a = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
@@ -94,6 +103,7 @@ class Minimap:
         self._dot_key: tuple | None = None
         self._alive: np.ndarray | None = None
         self._selected: tuple[int, bool] | None = None
+        self._shown: tuple | None = None  # what the vertex data shows: x, y, alive, car, view
         self.builds = 0
         """How many times the track's triangles were built (tests: not per frame)."""
         self.box = (0.0, 0.0, 0.0, 0.0)
@@ -126,27 +136,34 @@ class Minimap:
         in the window px box at (x, y) of ``width`` x ``height``, sizes ``scale`` times
         those at 1280 x 720."""
         key = (float(x), float(y), float(width), float(height), float(scale))
-        if world.track is not self._track or key != self._key:
+        built = world.track is not self._track or key != self._key
+        if built:
             self._build_track(world.track, key)
         n = int(world.n_cars)
         if self._dot_key != (n, scale):
             self._build_dots(n, scale)
+            built = True
+        alive = np.asarray(world.alive, dtype=bool)
+        car = int(selected) % n
+        shown = (np.asarray(world.x, float), np.asarray(world.y, float), alive, car,
+                 tuple(float(v) for v in camera_rect))
+        if not built and self._shown is not None and _same(shown, self._shown):
+            return  # a frame without a tick, the camera still: nothing to write
+        self._shown = tuple(np.array(v) if isinstance(v, np.ndarray) else v for v in shown)
         bx, by, bw, bh = self.box
         lo, hi = np.array([bx, by]), np.array([bx + bw, by + bh])
         at = np.clip(self.map_points(world.x, world.y), lo, hi)
-        self.dots.position[:] = (self._dot_shape[None] + at[:, None, None, :]).reshape(-1)
-        alive = np.asarray(world.alive, dtype=bool)
+        write(self.dots, "position", self._dot_shape[None] + at[:, None, None, :])
         if self._alive is None or not np.array_equal(alive, self._alive):
-            self.dots.colors[:] = self._dot_colours(alive)
+            write(self.dots, "colors", self._dot_colours(alive))
             self._alive = alive.copy()
-        car = int(selected) % n
         if self._selected != (car, bool(alive[car])):
-            self.mark.colors[:] = self._mark_colours(car, bool(alive[car]))
+            write(self.mark, "colors", self._mark_colours(car, bool(alive[car])))
             self._selected = (car, bool(alive[car]))
-        self.mark.position[:] = (self._mark_shape + at[car]).reshape(-1)
+        write(self.mark, "position", self._mark_shape + at[car])
         left, bottom, right, top = camera_rect
         (x0, y0), (x1, y1) = np.clip(self.map_points([left, right], [bottom, top]), lo, hi)
-        self.view_box.position[:] = _outline(x0, y0, x1, y1, LINE * scale).reshape(-1)
+        write(self.view_box, "position", _outline(x0, y0, x1, y1, LINE * scale))
 
     def _build_track(self, track: Track, key: tuple) -> None:
         """The panel, its border, the road and the start line, for ``track`` in box ``key``."""
@@ -193,7 +210,7 @@ class Minimap:
         self._mark_shape = mark.positions().reshape(-1, 2)
         self.mark = mark.vertex_list(self.batch, self._groups[3])
         self._n_mark = (20, 40, 14)
-        self._dot_key, self._alive, self._selected = (n, scale), None, None
+        self._dot_key, self._alive, self._selected, self._shown = (n, scale), None, None, None
 
     def _dot_colours(self, alive: np.ndarray) -> np.ndarray:
         """Flat RGBA bytes of every dot's vertices: car i in ``CAR_COLOURS[i % 10]``,
@@ -222,4 +239,4 @@ class Minimap:
             if item is not None:
                 item.delete()
         self.static = self.view_box = self.dots = self.mark = None
-        self._track = self._key = self._dot_key = None
+        self._track = self._key = self._dot_key = self._shown = None

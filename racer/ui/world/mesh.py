@@ -128,6 +128,14 @@ class Mesh:
         )
 
 
+def write(vertex_list, name: str, data) -> None:
+    """Rewrite attribute ``name`` of ``vertex_list`` whole from ``data`` (any shape, its
+    size the attribute's), in one memory copy: a ctypes slice assignment from a numpy
+    array converts element by element (40 cars' minimap dots: about 4% of a frame)."""
+    view = np.ctypeslib.as_array(getattr(vertex_list, name))  # (marks the data to upload)
+    view[:] = np.asarray(data).reshape(-1)
+
+
 class DynamicMesh:
     """A vertex list of fixed triangles with fixed colours whose positions are rewritten
     whole, in one write, each frame."""
@@ -138,7 +146,7 @@ class DynamicMesh:
 
     def set(self, positions: np.ndarray) -> None:
         """Set every vertex position from ``positions (V, 2)`` or ``(T, 3, 2)`` px."""
-        self.vertex_list.position[:] = np.asarray(positions, dtype=np.float32).reshape(-1)
+        write(self.vertex_list, "position", positions)
 
     def delete(self) -> None:
         self.vertex_list.delete()
