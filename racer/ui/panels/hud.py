@@ -88,6 +88,13 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
     return lines
 
 
+def _place(label: pyglet.text.Label, x: int, y: int) -> None:
+    """Move ``label`` to window px (x, y) where it is not there already (a move rewrites
+    every glyph's vertices: the HUD's 15 lines each frame were 2% of it)."""
+    if (label.x, label.y) != (x, y):
+        label.position = (x, y, 0)
+
+
 def _num(value: float) -> str:
     return f"{value:g}" if isinstance(value, int) or float(value).is_integer() else f"{value:.1f}"
 
@@ -137,7 +144,7 @@ class Hud:
             self.headline.text = headline
         self.headline.visible = bool(headline)
         top = height - 8 - pad
-        self.headline.position = (int(8 + pad), int(top), 0)
+        _place(self.headline, int(8 + pad), int(top))
         widest = self.headline.content_width if headline else 0.0
         changed = [i for i, (label, line) in enumerate(zip(self.lines, lines, strict=False))
                    if label.text != line]
@@ -157,17 +164,20 @@ class Hud:
                 label.font_size = font
             if label.text != lines[i] and (i in turn or rescaled or not label.text):
                 label.text = lines[i]  # relayout only on a change, a few lines a frame
-            label.position = (int(8 + pad), int(top - i * step), 0)
+            _place(label, int(8 + pad), int(top - i * step))
             widest = max(widest, label.content_width)
         self._shown = len(lines)
-        self.panel.width = max(WIDTH * scale, widest + 2 * pad)
-        self.panel.height = height - 8 - (top - len(lines) * step) + pad
-        self.panel.y = height - 8 - self.panel.height
+        size = (max(WIDTH * scale, widest + 2 * pad),
+                height - 8 - (top - len(lines) * step) + pad)
+        if (self.panel.width, self.panel.height) != size:  # (each set rewrites its vertices)
+            self.panel.width, self.panel.height = size
+        if self.panel.y != height - 8 - size[1]:
+            self.panel.y = height - 8 - size[1]
         if rescaled:
             self.message.font_size = readable(12 * scale)
         if self.message.text != message:
             self.message.text = message
-        self.message.x, self.message.y = width // 2, int(24 * scale)
+        _place(self.message, width // 2, int(24 * scale))
 
     @property
     def bottom(self) -> float:
