@@ -148,6 +148,9 @@ class NetworkPanel:
         self.q_series: list[np.ndarray] = []
         """The chart's drawn points (n, 2) px, Q1 then Q2 (empty when not drawn)."""
         self._drawn: np.ndarray | None = None
+        self._seen: tuple | None = None
+        """What the shapes show: the title, lineage, activations, outputs and the newest Q
+        (a frame without a tick shows the same: nothing is computed or written)."""
 
     # ------------------------------------------------------------------ building
 
@@ -301,13 +304,28 @@ class NetworkPanel:
             self._clear()
             self._key = key
             self._build(sizes, drawn, x, y, width, height, scale, has_q, has_lineage)
+        told = lineage_text(lineage) if has_lineage else None
+        seen = (title, told, None if view is None else (
+            np.concatenate([np.ravel(a) for a in view.activations]).tobytes(), view.outputs,
+            view.output_activation), (len(q_history), q_history[-1]) if has_q else None)
+        if built or seen != self._seen:
+            self._seen = seen
+            self._show(view, sizes, title, told, q_history, has_q)
+        if built:
+            self.catch_up()
+        else:
+            for name in list(self._stale)[:TEXT_PER_FRAME]:
+                self._relabel(name)
+
+    def _show(self, view, sizes, title, told, q_history, has_q) -> None:
+        """Write what ``view`` shows into the shapes and the labels' texts."""
         self._text("title", title)
         if view is None:
             self._text("message", "this driver has no network to show")
         else:
             self._text("shape", "network " + "-".join(map(str, sizes)))
-            if has_lineage:
-                self._text("lineage", lineage_text(lineage))
+            if told is not None:
+                self._text("lineage", told)
             self._neurons(view)
             self._connections(view)
             for k, value in enumerate(view.activations[0][:len(INPUTS)]):
@@ -315,11 +333,6 @@ class NetworkPanel:
             self._gauges(*view.outputs, actor=view.output_activation == "tanh")
             if has_q:
                 self._chart(q_history)
-        if built:
-            self.catch_up()
-        else:
-            for name in list(self._stale)[:TEXT_PER_FRAME]:
-                self._relabel(name)
 
     def _text(self, name: str, text: str) -> None:
         """Ask label ``name`` to show ``text`` (laid out again within a few frames)."""
