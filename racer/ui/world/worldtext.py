@@ -6,7 +6,9 @@ on the software renderer)."""
 
 from __future__ import annotations
 
+import math
 import time
+import weakref
 
 import numpy as np
 import pyglet
@@ -16,19 +18,41 @@ TEXT_PERIOD = 0.1
 
 
 class TextClock:
-    """Says when changing text is due again: at most once a TEXT_PERIOD."""
+    """Says when changing text is due again: once a ``period``, at a phase of its own.
 
-    def __init__(self, period: float = TEXT_PERIOD) -> None:
-        self.period, self._last = period, -1e9
+    Time is cut into periods; a clock is due once in each, ``phase`` (a fraction of the
+    period) after the period's start. A new clock takes the middle of the widest gap
+    between the phases of the clocks alive, so that the HUD's words, the leaderboard, the
+    debug readings and the network panel's labels are not laid out again all in the same
+    frame (together they made every 6th frame at 60 a second a long one)."""
+
+    _alive: weakref.WeakSet[TextClock] = weakref.WeakSet()
+
+    def __init__(self, period: float = TEXT_PERIOD, phase: float | None = None) -> None:
+        self.period = period
+        self.phase = free_phase([c.phase for c in TextClock._alive]) if phase is None else phase
+        TextClock._alive.add(self)
+        self._slot = -1e18
 
     def due(self, now_anyway: bool = False) -> bool:
-        """Whether to set new text now (``now_anyway``: something else changed, e.g. the
-        thing it describes)."""
-        now = time.perf_counter()
-        if now - self._last < self.period and not now_anyway:
+        """Whether to set new text now: once a period, or at once with ``now_anyway``
+        (something else changed, e.g. the thing it describes)."""
+        slot = math.floor(time.perf_counter() / self.period - self.phase)
+        if slot == self._slot and not now_anyway:
             return False
-        self._last = now
+        self._slot = slot
         return True
+
+
+def free_phase(taken: list[float]) -> float:
+    """The phase in [0, 1) farthest from every one of ``taken`` (on the circle): the
+    middle of the widest gap between them; 0 when none is taken."""
+    if not taken:
+        return 0.0
+    p = np.sort(np.mod(taken, 1.0))
+    gaps = np.diff(np.append(p, p[0] + 1.0))
+    i = int(np.argmax(gaps))
+    return float((p[i] + gaps[i] / 2) % 1.0)
 
 
 _WORLD_AT = ("gl_Position = window.projection * window.view * m_translate * m_anchor * "
