@@ -155,13 +155,12 @@ def test_deleted_track_view_draws_nothing(window, track):
 # ----------------------------------------------------------------------------- the cars
 
 
-def _car_contrast(window, track, alive: bool, angle: float = 0.0,
-                  marks: bool = True) -> np.ndarray:
+def _car_contrast(window, track, alive: bool, angle: float = 0.0) -> np.ndarray:
     """Per-pixel change a car at checkpoint 2 makes on the track, viewed at zoom 2."""
     x, y = track.checkpoints[2]
     set_view(window, 2.0, x, y)
     road = render.TrackDrawing(track)
-    cars = render.CarsView(1, marks=marks)
+    cars = render.CarsView(1)
     background = frame(window, road)
     cars.update(np.array([x]), np.array([y]), np.array([angle]), np.array([alive]))
     img = frame(window, road, cars)
@@ -172,7 +171,7 @@ def _car_contrast(window, track, alive: bool, angle: float = 0.0,
 
 def test_crashed_car_is_drawn_fainter_than_a_live_one(window, track):
     live = _car_contrast(window, track, alive=True).sum()
-    crashed = _car_contrast(window, track, alive=False, marks=False).sum()  # the ghost's
+    crashed = _car_contrast(window, track, alive=False).sum()  # (out of a race: no cross)
     assert 0 < crashed < 0.5 * live
 
 
@@ -214,10 +213,11 @@ def test_a_finished_car_is_drawn_finished_and_a_crashed_one_crashed(window, trac
     cross = 0, render.CROSS_ARM
     assert near(0, *cross, [render.CROSS], 30) > 0.05  # red bars over the faded red car
     assert near(1, *cross, [render.CROSS], 30) == near(2, *cross, [render.CROSS], 30) == 0
-    cars.update(world.x, world.y, world.angle, alive)  # not told who finished: crashed
+    cars.update(world.x, world.y, world.angle, alive)  # not a race: faded, no marks
     img = frame(window, cars)
-    assert cars.marked.tolist() == [cars.CRASHED, cars.CRASHED, 0]
-    assert near(1, *cross, [render.CROSS], 30) > 0.05
+    assert cars.marked.tolist() == [0, 0, 0]
+    assert [sprite.color[3] for sprite in cars.sprites] == [render.CRASHED_OPACITY] * 2 + [255]
+    assert near(0, *cross, [render.CROSS_EDGE], 10) == 0
     cars.update(world.x, world.y, world.angle, np.ones(3, bool))  # all racing again
     img = frame(window, cars)
     assert cars.marked.tolist() == [0, 0, 0]
@@ -318,6 +318,49 @@ def test_labels_of_40_cars_near_the_spawn_never_overlap_and_the_first_always_sho
             assert any(dx < widest + 12 / zoom and dy < h + 6 / zoom for dx, dy in near)
     update_cars(cars, world, labels={order[5]: "A"}, zoom=zoom)  # alone: shown
     assert [i for i in order if cars.labels[i].label.visible] == [order[5]]
+    cars.delete()
+
+
+def test_on_a_pile_of_40_cars_the_number_shown_is_the_car_seen(window, track):
+    """40 cars on the spawn, as a generation starts: the selected car is drawn over the
+    others and its number is the one shown; with none selected, the last drawn's. The
+    pile looks like that car alone."""
+    world, zoom = World(track, 40), 1.0
+    set_view(window, zoom, *track.spawn[:2])
+    pile, alone = render.CarsView(40), render.CarsView(40)
+    for selected, seen in ((5, 5), (None, 39), (12, 12)):
+        update_cars(pile, world, selected=selected, numbers=True, zoom=zoom)
+        img = frame(window, pile)
+        assert [t.label.text for t in pile.numbers if t.label.visible] == [str(seen + 1)]
+        away = np.where(np.arange(40) == seen, 0.0, 1e5)  # the others far off
+        alone.update(world.x + away, world.y, world.angle, world.alive, selected,
+                     numbers=True, zoom=zoom)
+        car = frame(window, alone)
+        diff = np.abs(img.astype(int) - car).max(axis=-1)
+        # the same but at the sprite's soft edges, where the cars under it show through
+        assert (diff > 40).sum() < 0.03 * (car.max(axis=-1) > 0).sum()
+    pile.delete()
+    alone.delete()
+
+
+def test_the_numbers_of_cars_bunched_at_the_start_keep_a_space_apart(window, track):
+    world, rng, zoom = World(track, 40), np.random.default_rng(1), 0.55
+    world.x[:] += rng.uniform(-150, 150, 40)
+    world.y[:] += rng.uniform(-60, 60, 40)
+    set_view(window, zoom, *track.spawn[:2])
+    cars = render.CarsView(40)
+    update_cars(cars, world, selected=0, numbers=True, zoom=zoom)
+    frame(window, cars)
+    shown = [i for i, t in enumerate(cars.numbers) if t.label.visible]
+    assert 0 in shown and 3 < len(shown) < 40
+    digit = cars.numbers[0].label.content_width / 1  # "1": one digit, window px
+    boxes = {i: (world.x[i] * zoom, world.y[i] * zoom, cars.numbers[i].label.content_width,
+                 cars.numbers[i].label.content_height) for i in shown}
+    for k, a in enumerate(shown):  # apart by a digit's width side by side, or a line
+        for b in shown[k + 1:]:
+            (xa, ya, wa, ha), (xb, yb, wb, hb) = boxes[a], boxes[b]
+            gap = abs(xa - xb) - (wa + wb) / 2
+            assert gap >= 0.5 * digit or abs(ya - yb) >= 0.6 * (ha + hb) / 2, (a, b)
     cars.delete()
 
 

@@ -10,9 +10,9 @@ triangle builders it draws with. Each view owns one ``pyglet.graphics.Batch``:
   kerbs on the bends, the chequered start line), one vertex list built once per track and
   drawn in one call;
 - :class:`CarsView`: N tinted car sprites, the selected car's highlight ring and optional
-  labels, moved from the world's arrays each frame without making new shapes; a car that
-  finished a race in full colour inside a chequered ring, a crashed one faded under a red
-  cross;
+  labels, moved from the world's arrays each frame without making new shapes; crashed cars
+  faded, and in a race a car that finished in full colour inside a chequered ring, a
+  crashed one under a red cross too;
 - :class:`DebugView`: the walls as thin lines, every checkpoint as a dot, the selected
   car's next checkpoint, its 5 rays to where they hit with their readings, its crash disc.
 
@@ -252,9 +252,10 @@ class TrackDrawing:
 class CarsView:
     """N car sprites, updated from the world's arrays each frame (no per-frame allocation
     of shapes): car i tinted ``CAR_COLOURS[i % len(CAR_COLOURS)]``, crashed cars faded to
-    ``CRASHED_OPACITY`` under a red cross, cars that finished a race in full colour inside
-    a chequered ring (``marks``; off for the ghost, which is only translucent), the
-    selected car ringed, optional labels above them, decluttered."""
+    ``CRASHED_OPACITY``; in a race (``update``'s ``finished`` given) a crashed car under a
+    red cross too and a car that finished in full colour inside a chequered ring; the
+    selected car ringed and drawn over the others, optional labels above them, decluttered;
+    each car's number on it where it does not overlap another's."""
 
     RING_RADIUS = 44.0
     LABEL_OFFSET = 52.0
@@ -269,23 +270,24 @@ class CarsView:
     """The highlight ring of a selected car that finished, this much larger: round its
     chequered ring."""
 
-    def __init__(self, n_cars: int, *, marks: bool = True) -> None:
+    def __init__(self, n_cars: int) -> None:
         self.n_cars = n_cars
         self.batch = pyglet.graphics.Batch()
         ring_group = MeshGroup(flat_shader(), order=0)
         car_group = pyglet.graphics.Group(order=1)
+        self._groups = car_group, pyglet.graphics.Group(order=2)  # the selected car: on top
+        self._on_top: int | None = None
         self.marked = np.zeros(n_cars, dtype=np.int8)
-        """Each car's mark as last drawn: 0 none (racing), FINISHED or CRASHED."""
-        self._marks, self._mark_at = None, np.full((n_cars, 2), np.nan)
-        if marks:  # above the cars, under their numbers: one vertex list for all cars
-            shapes = [flag_ring(), crash_cross()]
-            mesh = Mesh()
-            for tris, colours in shapes:
-                for _ in range(n_cars):
-                    mesh.add(tris, colours)
-            self._mark_shapes = [tris.astype(np.float64) for tris, _ in shapes]
-            self._marks = DynamicMesh(mesh, self.batch, MeshGroup(flat_shader(), order=3))
-            self._place_marks(np.zeros(n_cars, dtype=np.int8), self._mark_at)
+        """Each car's mark as last drawn: 0 none, FINISHED or CRASHED (in a race)."""
+        self._mark_at = np.full((n_cars, 2), np.nan)
+        shapes = [flag_ring(), crash_cross()]  # above the cars, under their numbers
+        mesh = Mesh()
+        for tris, colours in shapes:
+            for _ in range(n_cars):
+                mesh.add(tris, colours)
+        self._mark_shapes = [tris.astype(np.float64) for tris, _ in shapes]
+        self._marks = DynamicMesh(mesh, self.batch, MeshGroup(flat_shader(), order=3))
+        self._place_marks(np.zeros(n_cars, dtype=np.int8), self._mark_at)
         image = load_image("car.png")
         image.anchor_x, image.anchor_y = image.width // 2, image.height // 2
         self.sprites = [pyglet.sprite.Sprite(image, batch=self.batch, group=car_group)
@@ -313,8 +315,6 @@ class CarsView:
         """The chequered rings of the FINISHED cars and the crosses of the CRASHED at ``at``
         (N, 2), the others' out of sight; written only when a mark changed or moved."""
         self.marked, self._mark_at = marked, at
-        if self._marks is None:
-            return
         frames = []
         for kind, shape in zip((self.FINISHED, self.CRASHED), self._mark_shapes, strict=True):
             where = np.where((marked == kind)[:, None], at, 1e9)  # (N, 2)
@@ -326,23 +326,27 @@ class CarsView:
                *, zoom: float = 1.0, scale: float = 1.0, numbers: bool = False,
                avoid: np.ndarray | None = None, finished: np.ndarray | None = None) -> None:
         """Move the sprites to the cars: ``x, y`` px, ``angle`` degrees CCW, ``alive`` bool,
-        each ``(N,)``; ``finished`` (N,) bool: the cars that finished a race (parked, not
-        alive, yet not crashed: full colour in a chequered ring; the other cars not alive
-        are crashed: faded under a cross); ring car ``selected``. ``labels``: car -> text,
-        highest priority first (a list: car i -> ``labels[i]``), each shown unless its box
-        at ``zoom`` (window px per world px) overlaps one before it. ``numbers``: each
-        car's number on it (the selected car's, then the live and finished cars', shown
-        where they do not overlap). Text is ``scale`` times its size at 1280 x 720 (never
-        under layout.MIN_PT); ``avoid``: boxes (B, 4) of centre x, y, width, height, world
-        px, that labels and numbers keep clear of (the debug view's readings). Only
-        sprites whose state changed move."""
+        each ``(N,)``; ``finished`` (N,) bool, in a race: the cars that finished (parked,
+        not alive, yet not crashed: full colour in a chequered ring; the other cars not
+        alive crashed: faded under a cross; without it, only faded); ring car ``selected``
+        and draw it over the others. ``labels``: car -> text, highest priority first (a
+        list: car i -> ``labels[i]``), each shown unless its box at ``zoom`` (window px per
+        world px) overlaps one before it. ``numbers``: each car's number on it where it does
+        not overlap one before it: the selected car's, then the live and finished cars',
+        then the crashed, each the last drawn (on top) first, so that on a pile the number
+        shown is the seen car's. Text is ``scale`` times its size at 1280 x 720 (never under
+        layout.MIN_PT); ``avoid``: boxes (B, 4) of centre x, y, width, height, world px, that
+        labels and numbers keep clear of (the debug view's readings). Only sprites whose
+        state changed move."""
         new = np.stack([np.asarray(x, float), np.asarray(y, float),
                         np.asarray(angle, float), np.asarray(alive, float)])
         if new.shape != (4, self.n_cars):
             raise ValueError(f"expected arrays of {self.n_cars} cars, got shape {new.shape[1:]}")
         done = (np.zeros(self.n_cars, dtype=bool) if finished is None
                 else np.asarray(finished, dtype=bool) & (new[3] == 0))
-        marked = np.where(done, self.FINISHED, np.where(new[3] == 0, self.CRASHED, 0))
+        crashed = (new[3] == 0) & ~done
+        marked = (np.where(done, self.FINISHED, np.where(crashed, self.CRASHED, 0))
+                  if finished is not None else np.zeros(self.n_cars, dtype=np.int8))
         changed = np.flatnonzero((new != self._state).any(axis=0) | (marked != self.marked))
         for i in changed.tolist():
             sprite = self.sprites[i]
@@ -350,10 +354,16 @@ class CarsView:
             sprite.position = (xi, yi, 0.0)
             sprite.rotation = -ai  # pyglet rotates sprites clockwise
             r, g, b, _ = self._tints[i]
-            colour = (r, g, b, CRASHED_OPACITY if marked[i] == self.CRASHED else 255)
+            colour = (r, g, b, CRASHED_OPACITY if crashed[i] else 255)
             if sprite.color != colour:
                 sprite.color = colour
         self._state = new
+        top = selected if selected is not None and 0 <= selected < self.n_cars else None
+        if top != self._on_top:  # a car drawn over the others is one group up
+            for car, group in ((self._on_top, self._groups[0]), (top, self._groups[1])):
+                if car is not None:
+                    self.sprites[car].group = group
+            self._on_top = top
         at = new[:2].T
         moved = (marked > 0) & (at != self._mark_at).any(axis=1)
         if (marked != self.marked).any() or moved.any():  # a mark came, went or moved
@@ -375,7 +385,7 @@ class CarsView:
         ranks = self._update_labels(new, labels or {}, zoom, avoid)
         if numbers:  # clear of the readings and of the rank labels shown
             self._update_numbers(new, changed, selected, zoom, np.vstack([avoid, ranks]),
-                                 marked == self.CRASHED)
+                                 crashed)
         elif self.numbers:
             self._set_numbers_shown(np.zeros(self.n_cars, dtype=bool))
 
@@ -395,16 +405,17 @@ class CarsView:
         if not self._number_clock.due(selected != self._number_for):
             return  # which numbers show: 10 times a second
         self._number_for = selected
-        # the selected car first, then the live and finished cars, then the crashed: who
-        # shows on a pile
-        order = np.lexsort((np.arange(self.n_cars), crashed))
+        # the selected car first (drawn over the others), then the live and finished cars,
+        # then the crashed, each the last drawn first: on a pile, the number of the car seen
+        order = np.lexsort((-np.arange(self.n_cars), crashed))
         if selected is not None and 0 <= selected < self.n_cars:
             order = np.concatenate([[selected], order[order != selected]])
         px = readable(self.NUMBER_FONT * self._scale) * PT
-        widths = (np.array([len(str(i + 1)) for i in order]) * 0.62 * px + 2) / zoom
+        # a digit's width of room between two numbers side by side ("25 40", not "2540")
+        widths = (np.array([len(str(i + 1)) for i in order]) + 1) * 0.62 * px / zoom
         shown = np.zeros(self.n_cars, dtype=bool)
         shown[order] = declutter_around(avoid, state[0, order], state[1, order], widths,
-                                        np.full(self.n_cars, (0.75 * px + 2) / zoom))
+                                        np.full(self.n_cars, (0.75 * px + 3) / zoom))
         self._set_numbers_shown(shown)
 
     def _set_numbers_shown(self, shown: np.ndarray) -> None:

@@ -10,7 +10,7 @@ from racer.ui.world.render import CarsView, DebugView, TrackDrawing
 from racer.world import World
 
 GHOST_ALIVE = np.array([False])
-"""The ghost is drawn as a crashed car is: translucent (without its cross)."""
+"""The ghost is drawn as a crashed car is out of a race: translucent."""
 LABELLED_LEADERS = 3
 """Cars labelled with their rank besides the selected one."""
 
@@ -61,7 +61,7 @@ class RaceScene:
         self.track_view.draw()
         if ghost is not None:
             if self.ghost_view is None:
-                self.ghost_view = CarsView(1, marks=False)
+                self.ghost_view = CarsView(1)
             self.ghost_view.update(ghost[:1], ghost[1:2], ghost[2:3], GHOST_ALIVE)
             self.ghost_view.draw()
         if debug:  # first: the cars' labels keep clear of its readings
