@@ -96,6 +96,7 @@ def finish(runs: Path, model: Path) -> None:
                                                                    2)), visible=False)
     window.run_frames(frames=200)  # the countdown
     at_max(window, lambda: window.race.waiting == "finished")
+    window.run_frames(frames=90)  # the camera glides to the winner, beside the results
     window.screenshot(DOCS / "finish.png")
     window.close()
 

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import itertools
 
+import numpy as np
 import pyglet
 import pytest
 
 pyglet.options["headless"] = True
 
 from pyglet.window import key  # noqa: E402
-from test_window import make_app, press  # noqa: E402
+from test_window import finish_screen, make_app, press, race_window  # noqa: E402
 
 from racer.ui.app import App, AppOptions  # noqa: E402
 from racer.ui.panels import layout  # noqa: E402
@@ -195,4 +196,20 @@ def test_the_smallest_window_with_every_panel_on_leaves_the_followed_car_room(tm
                 assert not intersects(shown, rect), (name, rect, shown)
         checked += 1
     assert checked >= 30
+    window.close()
+
+
+def test_the_finish_screen_shows_the_winner_beside_the_results_not_under_them(tmp_path):
+    window = race_window(tmp_path)  # the pursuit driver's lap
+    finish_screen(window)
+    window.run_frames(frames=90)  # the camera glides to the winner, parked at the line
+    world, record, camera = window.race.session.world, window.race.record, window.race.camera
+    assert window.overlay.visible == "results"
+    winner = min(np.flatnonzero(record.finished), key=lambda car: record.finished_at[car])
+    x, y, _, _ = window_box(camera, (world.x[winner], world.y[winner], 0, 0), 1280, 720)
+    panel = window.overlay.panel
+    results = (panel.x, panel.y, panel.width, panel.height)
+    assert not intersects((x - 40, y - 40, 80, 100), results)  # the car, its place above it
+    assert all(not intersects((x - 40, y - 40, 80, 100), rect)
+               for rect in window.race.panels.layout.rects().values())
     window.close()

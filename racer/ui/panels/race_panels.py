@@ -110,7 +110,12 @@ class RacePanels:
                 *camera.window_centre(), camera.magnification, width, height),
                 *layout.minimap, scale)
             self.minimap.draw()
-        rects = tuple(tuple(32 * round(v / 32) for v in r) for r in layout.rects().values())
+        over = list(layout.rects().values())
+        results = page.app.overlay
+        if page.waiting == "finished" and results.visible == "results":  # the finish screen:
+            panel = results.panel  # the winner the camera shows beside it, not under it
+            over.append((panel.x, panel.y, panel.width, panel.height))
+        rects = tuple(tuple(32 * round(v / 32) for v in r) for r in over)
         if self._free != (rects, width, height):  # (slow-ish: only when panels move)
             self.free = free_area(list(rects), width, height)
             self._free = (rects, width, height)
