@@ -20,7 +20,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check racer tests docs/hooks
-	$(BIN)/pytest
+	$(BIN)/pytest -n auto --dist loadfile
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 
 # the site, strictly: a broken link, anchor or page left out of the nav fails the build
