@@ -57,6 +57,7 @@ nav:
   - The window: window.md
   - Command line: cli.md
   - Training and run directories: training.md
+  - Reliability: reliability.md
   - The simulation: simulation.md
   - Gymnasium environment: env.md
   - Sweeps on Ray: sweeps.md
