@@ -8,7 +8,7 @@ from pyglet import shapes
 
 from racer.ui.panels.hud import TEXT
 from racer.ui.world.render import CAR_COLOURS, HIGHLIGHT
-from racer.ui.world.worldtext import TextClock
+from racer.ui.world.worldtext import TextClock, set_text
 
 FONT_SIZE = 10.0
 """Points at scale 1 (a 1280 x 720 window)."""
@@ -80,6 +80,11 @@ class Leaderboard:
         """Header, rows, footer, top to bottom (a pool: unused ones hidden)."""
         self.swatches: list[shapes.BorderedRectangle] = []
         self._content: tuple = ()
+        """What the labels show: texts, crashed, cars, selected, scale."""
+        self._wanted: tuple = ()
+        """What they are to show (laid out when the clock is due)."""
+        self._seen: tuple | None = None
+        """The rows, selection, scale and best laps the texts were made from."""
         self._placed: tuple = ()
         self._n_lines = 0
         self._cars: list[int] = []
@@ -93,18 +98,24 @@ class Leaderboard:
                run_best: float | None = None) -> None:
         """Show ``rows`` (standings' dicts, in order), car ``selected`` highlighted, the
         panel's top-right corner at window px (x_right, y_top), text ``scale`` times its
-        size at 1280 x 720. Relays out the text only when it changed."""
-        width = car_width(rows)
-        texts = [header(width), *(row_text(r, width) for r in rows),
-                 f"best lap: race {seconds(race_best)}, run {seconds(run_best)}"]
-        crashed = tuple(bool(r["crashed"]) for r in rows)
-        cars = [int(r["car"]) for r in rows]
-        content = (tuple(texts), crashed, tuple(cars), selected, scale)
-        now = (self._content[3:] != content[3:]  # another car selected, another size,
-               or len(self._content[:1] and self._content[0]) != len(texts))  # more rows
-        if content != self._content and self._clock.due(now):  # 10 a second at most
-            self._relayout(texts, crashed, cars, selected, scale)
-            self._content, self._placed = content, ()
+        size at 1280 x 720. Relays out the text only when it changed (and writes its text
+        only when the rows did: a car passed a checkpoint, crashed, finished a lap)."""
+        seen = (rows, selected, scale, race_best, run_best)
+        if seen != self._seen:
+            self._seen = seen
+            width = car_width(rows)
+            texts = [header(width), *(row_text(r, width) for r in rows),
+                     f"best lap: race {seconds(race_best)}, run {seconds(run_best)}"]
+            self._wanted = (tuple(texts), tuple(bool(r["crashed"]) for r in rows),
+                            tuple(int(r["car"]) for r in rows), selected, scale)
+        content = self._wanted
+        if content != self._content:
+            now = (self._content[3:] != content[3:]  # another car selected, another size,
+                   or len(self._content[:1] and self._content[0]) != len(content[0]))  # rows
+            if self._clock.due(now):  # 10 a second at most
+                texts, crashed, cars = content[0], content[1], list(content[2])
+                self._relayout(list(texts), crashed, cars, selected, scale)
+                self._content, self._placed = content, ()
         if self._placed != (x_right, y_top):
             self._place(x_right, y_top)
             self._placed = (x_right, y_top)
@@ -138,8 +149,7 @@ class Leaderboard:
                 colour = DIM
             if label.font_size != FONT_SIZE * scale:
                 label.font_size = FONT_SIZE * scale
-            if label.text != texts[i]:
-                label.text = texts[i]
+            set_text(label, texts[i])  # monospace: a row's new figures in place
             if tuple(label.color) != tuple(colour):
                 label.color = colour
         for i, swatch in enumerate(self.swatches):
