@@ -12,6 +12,7 @@ from pyglet import shapes
 
 from racer.car.score import laps
 from racer.ui.panels.layout import readable
+from racer.ui.world.worldtext import set_text
 from racer.world import TICKS_PER_SECOND
 
 PANEL = (20, 24, 28, 190)
@@ -19,7 +20,8 @@ TEXT = (235, 238, 240, 255)
 FONT_SIZE, WIDTH = 10.5, 450
 LINES_PER_FRAME = 2
 """The most changed lines laid out again in one frame (a line's relayout costs about a
-millisecond on a software renderer; the rest follow in the next frames)."""
+millisecond on a software renderer; the rest follow in the next frames). Lines whose
+digits alone changed are set in place at once (worldtext.set_text: 30 times cheaper)."""
 HEADLINE_SIZE = 21.0
 """The headline's points at scale 1: twice the lines'."""
 HEADLINE = (255, 226, 120, 255)
@@ -140,14 +142,17 @@ class Hud:
         step, pad = 1.45 * font * 96 / 72, 8 * scale
         if rescaled:
             self.headline.font_size = HEADLINE_SIZE * scale
-        if self.headline.text != headline:
-            self.headline.text = headline
+        set_text(self.headline, headline)
         self.headline.visible = bool(headline)
         top = height - 8 - pad
         _place(self.headline, int(8 + pad), int(top))
         widest = self.headline.content_width if headline else 0.0
-        changed = [i for i, (label, line) in enumerate(zip(self.lines, lines, strict=False))
-                   if label.text != line]
+        changed = []  # the lines to lay out again, LINES_PER_FRAME a frame
+        for i, (label, line) in enumerate(zip(self.lines, lines, strict=False)):
+            if label.text == line or (label.text and not rescaled
+                                      and set_text(label, line, relayout=False)):
+                continue  # the same, or only its digits changed: set in place, at once
+            changed.append(i)
         changed.sort(key=lambda i: (i - self._turn) % len(lines))  # round the lines in turn
         turn = set(changed[:LINES_PER_FRAME])
         if turn:
@@ -163,7 +168,7 @@ class Hud:
             if rescaled:
                 label.font_size = font
             if label.text != lines[i] and (i in turn or rescaled or not label.text):
-                label.text = lines[i]  # relayout only on a change, a few lines a frame
+                label.text = lines[i]  # a relayout only on a change, a few lines a frame
             _place(label, int(8 + pad), int(top - i * step))
             widest = max(widest, label.content_width)
         self._shown = len(lines)
@@ -175,8 +180,7 @@ class Hud:
             self.panel.y = height - 8 - size[1]
         if rescaled:
             self.message.font_size = readable(12 * scale)
-        if self.message.text != message:
-            self.message.text = message
+        set_text(self.message, message)
         _place(self.message, width // 2, int(24 * scale))
 
     @property

@@ -28,6 +28,7 @@ from racer.agents.inspect import NetworkView
 from racer.ui.panels.hud import INPUT_NAMES, TEXT
 from racer.ui.panels.layout import readable
 from racer.ui.world.mesh import Mesh, MeshGroup, discs, flat_shader, quads, segments_as_lines
+from racer.ui.world.worldtext import set_text
 
 INPUTS = (*INPUT_NAMES, "speed")
 """The six inputs, top to bottom: the rays left to right, then the speed."""
@@ -342,7 +343,7 @@ class NetworkPanel:
 
     def _relabel(self, name: str) -> None:
         del self._stale[name]
-        self.labels[name].text = self.texts[name]
+        set_text(self.labels[name], self.texts[name])  # new digits: in place
 
     def catch_up(self) -> None:
         """Lay out every label whose text changed now (what a screenshot wants)."""

@@ -1,8 +1,9 @@
 """Text in the world that keeps its size on screen: a label stands at a world point, its
 glyphs laid out in window px at any zoom (:func:`screen_text_shader`); :func:`declutter`
 chooses which of several labels to show so that none overlaps another; :class:`TextClock`
-paces how often changing text is set anew (a label's relayout costs about a millisecond
-on the software renderer)."""
+paces how often changing text is set anew (a label's relayout costs 0.3 to 0.7 ms on the
+software renderer); :func:`set_text` sets it without a relayout where only some characters
+change for others as wide (the digits of a number), the panels' labels too."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import weakref
 
 import numpy as np
 import pyglet
+from pyglet.text.layout import base as _layout
 
 TEXT_PERIOD = 0.1
 """Seconds between two new texts of a label that changes every frame (10 a second)."""
@@ -53,6 +55,65 @@ def free_phase(taken: list[float]) -> float:
     gaps = np.diff(np.append(p, p[0] + 1.0))
     i = int(np.argmax(gaps))
     return float((p[i] + gaps[i] / 2) % 1.0)
+
+
+def set_text(label: pyglet.text.Label, text: str, relayout: bool = True) -> bool:
+    """``label.text = text``, in place where it can be: where ``text`` has the length of
+    the label's text and each character that changes becomes one as wide whose glyph lies
+    in the same font texture (a digit for a digit, any character in a monospace font), the
+    changed glyphs' corners and texture coordinates are rewritten in the label's vertex
+    list, 20 to 30 times faster than pyglet's relayout, which rebuilds every glyph's vertex
+    list; else (another length, a wider character, a multi-line label) that relayout,
+    unless ``relayout`` is False. The same pixels either way (tests/test_text.py holds the
+    two to each other). Returns whether the label shows ``text`` now."""
+    old = label.document.text
+    if text == old or _retype(label, old, text):
+        return True
+    if relayout:
+        label.text = text
+    return relayout
+
+
+def _retype(label: pyglet.text.Label, old: str, text: str) -> bool:
+    """Rewrite the glyphs of ``label`` (showing ``old``) that ``text`` changes, where every
+    one can be (see set_text); whether it did. Reads pyglet 2.1's layout: its boxes of
+    glyphs (kern, glyph, offset) sharing one texture, a vertex list each, 4 corners a
+    glyph, placed at whole px (x1 + round(kern), round(line_y + baseline))."""
+    glyph_box = getattr(_layout, "_GlyphBox", None)  # (another pyglet: relayout always)
+    if (len(text) != len(old) or label.multiline or glyph_box is None
+            or getattr(pyglet.options, "text_shaping", "platform") != "platform"  # a glyph a char
+            or type(label.document) is not pyglet.text.document.UnformattedDocument):
+        return False
+    changed = [i for i, (a, b) in enumerate(zip(old, text, strict=True)) if a != b]
+    plan, start = [], 0
+    for box in getattr(label, "_boxes", None) or [None]:
+        if type(box) is not glyph_box or len(box.vertex_lists) != 1:
+            return False
+        end = start + box.length
+        while changed and changed[0] < end:
+            j = changed.pop(0) - start
+            _, was, offset = box.glyphs[j]
+            glyphs, offsets = box.font.get_glyphs(text[start + j])
+            if (len(glyphs) != 1 or glyphs[0].owner is not box.owner or offsets[0] != offset
+                    or round(glyphs[0].advance) != round(was.advance)):
+                return False
+            plan.append((box, j, glyphs[0]))
+        start = end
+    if changed or start != len(text):
+        return False
+    for box, j, glyph in plan:
+        vertices = box.vertex_lists[0]
+        kern, was, offset = box.glyphs[j]
+        corners = vertices.position  # (x, y, z) of 4 corners a glyph
+        gx = round(corners[12 * j] - was.vertices[0])  # where the glyph stands: whole px
+        gy = round(corners[12 * j + 1] - was.vertices[1])
+        x0, y0, x1, y1 = glyph.vertices
+        corners[12 * j:12 * j + 12] = [x0 + gx, y0 + gy, 0, x1 + gx, y0 + gy, 0,
+                                       x1 + gx, y1 + gy, 0, x0 + gx, y1 + gy, 0]
+        vertices.tex_coords[12 * j:12 * j + 12] = glyph.tex_coords
+        box.glyphs[j] = (kern, glyph, offset)
+    label.document._text = text  # as the relayout would leave it
+    return True
 
 
 _WORLD_AT = ("gl_Position = window.projection * window.view * m_translate * m_anchor * "
@@ -117,8 +178,7 @@ class WorldText:
                 label.visible = visible
             if not visible:
                 continue
-            if label.text != text:
-                label.text = text
+            set_text(label, text)
             if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
                 label.anchor_x, label.anchor_y = anchor
             label.position = (x + d, y - d, 0.0)
