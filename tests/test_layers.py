@@ -17,7 +17,7 @@ ROOT = Path(__file__).parent.parent / "racer"
 
 LAYERS = {
     "racer": 0, "racer.errors": 0,
-    "racer.files": 1, "racer.presets": 1,
+    "racer.files": 1, "racer.presets": 1, "racer.numba_cache": 1,
     "racer.car": 2,
     "racer.track": 3,
     "racer.raced_tracks": 4,

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from racer.car.fast import AVAILABLE as NUMBA
+from racer.car.fast import CACHE
 from racer.config import MAX_NETWORKS, MAX_VALUES
 
 _FLOAT32 = np.dtype(np.float32)
@@ -304,7 +305,7 @@ def _kernel(shape: tuple[int, ...], biases: bool, hidden: int):
 if NUMBA:
     from numba import literal_unroll, njit
 
-    _forward = njit(cache=True, nogil=True)(_forward_loop)
+    _forward = njit(cache=CACHE, nogil=True)(_forward_loop)
     _squash = njit(inline="always")(_squash)
     _sigmoid = njit(inline="always")(_sigmoid)
-    _compile = njit(cache=True, nogil=True)
+    _compile = njit(cache=CACHE, nogil=True)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from racer.car.fast import njit
+from racer.car.fast import CACHE, njit
 
 
 def _set_leaves_py(tree: np.ndarray, offset: int, indices: np.ndarray,
@@ -47,8 +47,8 @@ def _descend_py(tree: np.ndarray, depth: int, sums: np.ndarray, guarded: bool) -
 
 
 if njit is not None:
-    _set_leaves = njit(cache=True, nogil=True)(_set_leaves_py)
-    _descend = njit(cache=True, nogil=True)(_descend_py)
+    _set_leaves = njit(cache=CACHE, nogil=True)(_set_leaves_py)
+    _descend = njit(cache=CACHE, nogil=True)(_descend_py)
 else:  # pragma: no cover - numpy's path serves
     _set_leaves = _descend = None
 

@@ -19,6 +19,7 @@ import os
 
 import numpy as np
 
+from racer import numba_cache
 from racer.car import walk
 from racer.car.params import (
     ACCELERATION,
@@ -35,11 +36,15 @@ from racer.car.params import (
 try:
     if os.environ.get("RACER_NO_NUMBA"):
         raise ImportError("RACER_NO_NUMBA is set")
+    numba_cache.setup()  # a cache folder racer can write, before numba reads its settings
     from numba import njit
 except ImportError:  # pragma: no cover - the numpy reference (car/reference.py) serves
     njit = None
 
 AVAILABLE = njit is not None
+CACHE = bool(numba_cache.CACHE)
+"""Whether the compiled functions are cached on disk (``njit(cache=CACHE)``): False only
+where racer can write no cache folder at all (racer/numba_cache.py)."""
 
 _DEG = math.pi / 180.0
 _RAYS = np.ascontiguousarray(RAY_ENDS)
@@ -254,14 +259,14 @@ def _track_ends(alive, track_index, started, tick, max_ticks, ends):  # pragma: 
 
 
 if AVAILABLE:
-    _compile = njit(cache=True, nogil=True)
+    _compile = njit(cache=CACHE, nogil=True)
     # What allocates nothing runs without the reference counts numba would keep on the
     # arrays it is passed (two atomic operations an array a call, more than a walk costs).
-    _borrow = njit(cache=True, nogil=True, _nrt=False)
+    _borrow = njit(cache=CACHE, nogil=True, _nrt=False)
     # A car's reading, its rays and its crash test are inlined into the tick: as calls
     # they spilled every float the caller held in registers (all are caller-saved) and
     # reloaded the arrays' fields, a seventh of the tick.
-    _inline = njit(cache=True, nogil=True, _nrt=False, inline="always")
+    _inline = njit(cache=CACHE, nogil=True, _nrt=False, inline="always")
     _cell_range = _inline(_cell_range)
     wrap = _wrap = _borrow(_wrap)
     _scan = _borrow(_scan)

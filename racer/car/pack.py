@@ -206,6 +206,6 @@ if fast.AVAILABLE:
     _rows = njit(inline="always")(_rows)  # copied into _place_slot's own code
     _shifted = njit(inline="always")(_shifted)
     # it allocates nothing: no reference counts on the 18 arrays it is passed
-    _place_slot = njit(cache=True, nogil=True, _nrt=False)(_place_slot)
+    _place_slot = njit(cache=fast.CACHE, nogil=True, _nrt=False)(_place_slot)
 else:
     _place_slot = None

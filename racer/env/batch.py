@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from racer.car.fast import njit
+from racer.car.fast import CACHE, njit
 from racer.reward import (
     REWARDS,
     SAFE_READING,
@@ -257,7 +257,7 @@ NUMPY = Kernels(_first_bad_row_numpy, _step_rows_numpy, _restart_rows_numpy,
                 _line_positions_numpy, _line_steps_numpy)
 if njit is not None:
     # error_model: divisions as numpy's (a 0 / 0 is NaN, not ZeroDivisionError)
-    _compile = njit(cache=True, nogil=True, error_model="numpy")
+    _compile = njit(cache=CACHE, nogil=True, error_model="numpy")
     car_reward = _compile(car_reward)
     _info = _compile(_info)
     _line_position = _compile(_line_position)

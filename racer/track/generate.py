@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from racer.car.fast import AVAILABLE, njit
+from racer.car.fast import AVAILABLE, CACHE, njit
 from racer.track.layouts import COLS, ROWS, Cell, all_loops
 from racer.track.pieces import HALF_WIDTH, TILE, Piece, edge_towards, piece_table
 from racer.track.track import Track
@@ -247,7 +247,7 @@ def _lap_arrays(buf):
 
 
 if AVAILABLE:
-    _lap_arrays = njit(cache=True, nogil=True)(_lap_arrays)
+    _lap_arrays = njit(cache=CACHE, nogil=True)(_lap_arrays)
 
 
 def _geometry(tiles: Sequence[_Tile]) -> tuple:
