@@ -2,11 +2,13 @@
 and the minimap on, in a 1280 x 720 window in pyglet's headless mode (EGL over Mesa's
 software renderer), 3 runs: frames per second, and frames per CPU-second (the process's
 CPU time, all its threads: the renderer's too), which a busy machine changes far less
-than the wall clock. What docs/performance.md quotes (issue 26: >= 60 frames per second on
-a quiet machine). Timing lives here, not in the tests (DESIGN.md: benchmarks are never
-timed tests).
+than the wall clock; and how long the frames took, ms (`frame_ms`: the median, the 95th
+percentile, the longest), which says how smooth the view is. What docs/window.md's Frame
+rate section quotes (issue 26: >= 60 frames per second on a quiet machine). Timing lives
+here, not in the tests (DESIGN.md: benchmarks are never timed tests).
 
     .venv/bin/python docs/window_fps.py [--frames 300] [--runs 3] [--size 1280x720]
+                                        [--antialias auto|on|off]
 """
 
 import argparse
@@ -15,28 +17,36 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
 import pyglet
 
 pyglet.options["headless"] = True
+pyglet.options["debug_gl"] = False  # as racer play's window (racer/ui/launch.py)
 
 from racer.ui.app import App, AppOptions  # noqa: E402
+from racer.ui.display import ANTIALIAS, renderer, samples_for  # noqa: E402
 
 WARM_UP = 30
 """Frames drawn before the clock starts (the first ones build every panel)."""
 
 
-def one_run(frames: int, width: int, height: int) -> dict:
+def one_run(frames: int, width: int, height: int, antialias: str = "auto") -> dict:
+    """One window's frames per second and per CPU-second, and how long its frames took
+    (ms: the median, the 95th percentile and the longest), which says how smooth it is."""
     window = App(AppOptions(runs=Path("/tmp/racer-fps-runs"), brain="ea", width=width,
-                            height=height), visible=False)
+                            height=height, antialias=antialias), visible=False)
     window.race.debug = True
     window.race.panels.show_network = True
     window.race.panels.show_minimap = True
     window.run_frames(frames=WARM_UP)
-    wall, cpu = time.perf_counter(), time.process_time()
-    window.run_frames(frames=frames)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    ends = [time.perf_counter()]
+    cpu = time.process_time()
+    window.run_frames(frames=frames, on_frame=lambda: ends.append(time.perf_counter()))
+    wall, cpu = ends[-1] - ends[0], time.process_time() - cpu
     window.close()
-    return {"frames_per_s": round(frames / wall, 1), "frames_per_cpu_s": round(frames / cpu, 1)}
+    ms = np.diff(ends) * 1e3
+    return {"frames_per_s": round(frames / wall, 1), "frames_per_cpu_s": round(frames / cpu, 1),
+            "frame_ms": [round(float(np.percentile(ms, q)), 1) for q in (50, 95, 100)]}
 
 
 def main() -> None:
@@ -44,10 +54,13 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--size", default="1280x720")
+    parser.add_argument("--antialias", default="auto", choices=ANTIALIAS,
+                        help="as racer play --antialias (auto: off on a software renderer)")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
-    runs = [one_run(args.frames, width, height) for _ in range(args.runs)]
-    print(json.dumps({"size": args.size, "cars": 40, "runs": runs,
+    runs = [one_run(args.frames, width, height, args.antialias) for _ in range(args.runs)]
+    print(json.dumps({"size": args.size, "cars": 40, "antialias": args.antialias,
+                      "samples": samples_for(renderer(), args.antialias), "runs": runs,
                       "load_1min": round(os.getloadavg()[0], 2),
                       "cores": os.cpu_count()}))
 

@@ -24,6 +24,10 @@ def launch(*, brain: str | None, load: str | None, config, speed, track, headles
     import pyglet
 
     pyglet.options["headless"] = headless
+    # pyglet asks glGetError after every GL call unless told not to: 6% of the main
+    # thread's time with 40 cars on a software renderer (py-spy; docs/window.md, Frame
+    # rate). The user's window skips it; the tests, which open their own, keep it.
+    pyglet.options["debug_gl"] = False
     from racer.ui.app import App, AppOptions
 
     options = AppOptions(brain=brain, load=load, final=final, config=config, speed=speed,
@@ -66,6 +70,7 @@ def launch_race(*, models: list[str], pursuit: bool, human: bool, track, laps: i
     if not display_available():
         raise RacerError("racer race needs a display for its window; --headless races at "
                          "once and prints the results")
+    pyglet.options["debug_gl"] = False  # as launch's
     from racer.ui.app import App, AppOptions, RaceSetup
 
     race = next(k.name for k in registry.BRAINS if k.races)
