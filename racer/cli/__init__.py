@@ -16,10 +16,10 @@ from racer.errors import RacerError
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["play", *(argv or [])])
     try:
+        args = parser.parse_args(argv)  # a PathArgument refuses an empty path here
+        if args.command is None:
+            args = parser.parse_args(["play", *(argv or [])])
         return args.run(args)
     except RacerError as error:
         print(f"racer: error: {error}", file=sys.stderr)

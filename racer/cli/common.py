@@ -15,6 +15,26 @@ def brain_argument(parser: argparse.ArgumentParser, kinds, help: str) -> None:
                         choices=[k.name for k in kinds], help=help)
 
 
+class PathArgument(argparse.Action):
+    """An argument that names a file or directory (``action=PathArgument``; ``nargs`` as
+    any): an empty one, which the system reads as no file or as the working directory
+    ("" is falsy, so ``--config ""`` would read as no --config), or one holding a NUL byte
+    (no file has such a name) is refused as it is parsed, a RacerError naming the option."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        name = option_string or self.metavar or self.dest
+        for value in values if isinstance(values, list) else [values]:
+            if value is None:
+                continue
+            if not value:
+                raise RacerError(f"{name} '': an empty path; allowed: {self.metavar or 'a path'}"
+                                 ", not empty (. is the working directory)")
+            if "\0" in value:
+                raise RacerError(f"{name} {value!r}: a path holding a NUL byte; allowed: "
+                                 f"{self.metavar or 'a path'} without one")
+        setattr(namespace, self.dest, values)
+
+
 def positive(value: int, name: str) -> int:
     if value < 1:
         raise RacerError(f"--{name} {value}: must be a whole number of at least 1")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from racer.cli.common import brain_argument, load_model, positive, report, seed
+from racer.cli.common import PathArgument, brain_argument, load_model, positive, report, seed
 from racer.errors import RacerError
 
 
@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
                               description="One car, 30 s, on each of N seeded tracks (seeds "
                               "below those training uses). Prints mean, median, min, max "
                               "(checkpoints), lap_share, crash_share, tracks.")
-    evaluate.add_argument("model", nargs="?", metavar="MODEL",
+    evaluate.add_argument("model", nargs="?", metavar="MODEL", action=PathArgument,
                           help="a run directory, a model.npz, or an original-game JSON save")
     brain_argument(evaluate, [k for k in registry.BRAINS
                               if not (k.trains or k.keyboard or k.watches)],
@@ -26,7 +26,8 @@ def add_parser(sub) -> None:
                           help="a run directory's latest model, not its best by validation")
     evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
     evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
-    evaluate.add_argument("--track", metavar="FILE", help="one track JSON or gates CSV instead")
+    evaluate.add_argument("--track", metavar="FILE", action=PathArgument,
+                          help="one track JSON or gates CSV instead")
     evaluate.add_argument("--json", action="store_true", help="print one JSON object")
     evaluate.set_defaults(run=run)
 

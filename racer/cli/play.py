@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from racer.cli.common import brain_argument, load_model, positive, report, seed
+from racer.cli.common import PathArgument, brain_argument, load_model, positive, report, seed
 from racer.errors import RacerError
 from racer.ui.display import ANTIALIAS
 
@@ -20,18 +20,19 @@ def add_parser(sub) -> None:
                           "in the window lists the keys.")
     brain_argument(play, registry.BRAINS, "start this brain at once (--agent is the old name): "
                    + ", ".join(f"{k.name} ({k.title})" for k in registry.BRAINS))
-    play.add_argument("--load", metavar="PATH",
+    play.add_argument("--load", metavar="PATH", action=PathArgument,
                       help="watch this model: a run directory, model.npz or original save")
     play.add_argument("--final", action="store_true",
                       help="--load RUN: its latest model, not its best by validation")
-    play.add_argument("--config", metavar="NAME|TOML",
+    play.add_argument("--config", metavar="NAME|TOML", action=PathArgument,
                       help="settings, a preset's name or a TOML file, as racer train takes them "
                       "(default: the built-in ones)")
     play.add_argument("--seed", type=int, help="run and track seed (default: the config's, 0)")
     play.add_argument("--speed", default="1", choices=["0.5", "1", "2", "4", "8", "16", "32",
                                                        "64", "max"],
                       help="simulation speed (default 1); [ and ] change it in the window")
-    play.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV to race on")
+    play.add_argument("--track", metavar="FILE", action=PathArgument,
+                      help="a track JSON or gates CSV to race on")
     play.add_argument("--debug", action="store_true", help="start with the debug view (D) on")
     play.add_argument("--antialias", default="auto", choices=ANTIALIAS,
                       help="multisampling (smooth edges): auto (default: on unless the GL "
@@ -41,7 +42,8 @@ def add_parser(sub) -> None:
                       help="no screen: run in pyglet's headless mode (EGL), for CI and pictures")
     play.add_argument("--ticks", type=int, default=1200,
                       help="--headless: ticks to run, 40 per second (default 1200 = 30 s)")
-    play.add_argument("--screenshot", metavar="PNG", help="--headless: save the last frame")
+    play.add_argument("--screenshot", metavar="PNG", action=PathArgument,
+                      help="--headless: save the last frame")
     play.add_argument("--json", action="store_true", help="--headless: print one JSON object")
     play.set_defaults(run=run)
 

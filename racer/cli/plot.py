@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from racer.cli.common import PathArgument
 from racer.errors import RacerError
 
 
 def add_parser(sub) -> None:
     plot = sub.add_parser("plot", help="redraw a run's history.png",
                           description="Redraw RUN_DIR/history.png from its history.csv.")
-    plot.add_argument("run_dir", metavar="RUN_DIR")
+    plot.add_argument("run_dir", metavar="RUN_DIR", action=PathArgument)
     plot.set_defaults(run=run)
 
 

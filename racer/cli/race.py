@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from racer.cli.common import PathArgument
 from racer.errors import RacerError
 
 GRACE_S = 10.0
@@ -28,13 +29,14 @@ def add_parser(sub) -> None:
                           description="Saved models of every kind, the pursuit driver and "
                           "you, one car each on one track, over some laps: in the window, or "
                           "with --headless at once, printing the results.")
-    race.add_argument("models", nargs="*", metavar="MODEL",
+    race.add_argument("models", nargs="*", metavar="MODEL", action=PathArgument,
                       help="run directories, model files of any kind, original-game JSON saves")
     race.add_argument("--pursuit", action="store_true", help="the scripted driver races too")
     race.add_argument("--human", action="store_true", help="you race too (arrow keys; the "
                       "window only)")
     where = race.add_mutually_exclusive_group()
-    where.add_argument("--track", metavar="FILE", help="a track JSON or gates CSV")
+    where.add_argument("--track", metavar="FILE", action=PathArgument,
+                       help="a track JSON or gates CSV")
     where.add_argument("--seed", type=int, default=0, help="the track's seed (default 0)")
     race.add_argument("--laps", type=int, default=3, help="laps to race (default 3)")
     race.add_argument("--grace", type=float, metavar="SECONDS",
@@ -44,7 +46,7 @@ def add_parser(sub) -> None:
                       help="seconds the race may last, at most "
                       f"{MAX_TIME_LIMIT_S:g} (default: --config's [race] time_limit_s, else "
                       f"{TIME_PER_LAP:g} a lap)")
-    race.add_argument("--config", metavar="NAME|TOML",
+    race.add_argument("--config", metavar="NAME|TOML", action=PathArgument,
                       help="settings, a preset's name or a TOML file: its [race] table gives "
                       "the time limit and grace (the window's Race card's settings)")
     race.add_argument("--headless", action="store_true",

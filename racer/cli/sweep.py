@@ -7,7 +7,7 @@ import argparse
 import json
 import sys
 
-from racer.cli.common import positive
+from racer.cli.common import PathArgument, positive
 from racer.errors import RacerError
 
 
@@ -19,8 +19,10 @@ def add_parser(sub) -> None:
                            "one with --address. Writes DIR/summary.csv, summary.md and "
                            "curves.png. Ctrl+C stops with the finished trials kept; --resume "
                            "continues.")
-    sweep.add_argument("spec", metavar="SPEC", help="the sweep spec, TOML (configs/sweeps/)")
-    sweep.add_argument("--out", metavar="DIR", required=True, help="the sweep's directory")
+    sweep.add_argument("spec", metavar="SPEC", action=PathArgument,
+                       help="the sweep spec, TOML (configs/sweeps/)")
+    sweep.add_argument("--out", metavar="DIR", required=True, action=PathArgument,
+                       help="the sweep's directory")
     sweep.add_argument("--address", metavar="ADDR",
                        help="an existing Ray cluster (default: RAY_ADDRESS, else a local one)")
     sweep.add_argument("--workers", type=int,

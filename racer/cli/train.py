@@ -1,12 +1,12 @@
-"""`racer train`: train a brain headless into a run directory, with a progress bar; Ctrl+C
-or SIGTERM stops after the current generation or episode, and --resume goes on."""
+"""`racer train`: train a brain headless into a run directory, with a progress bar; Ctrl+C,
+SIGTERM or SIGHUP stops after the current generation or episode, and --resume goes on."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from racer.cli.common import brain_argument, cars, positive, seed
+from racer.cli.common import PathArgument, brain_argument, cars, positive, seed
 from racer.errors import RacerError
 
 
@@ -14,13 +14,14 @@ def add_parser(sub) -> None:
     from racer.agents import registry
 
     train = sub.add_parser("train", help="train a brain headless, recording a run directory",
-                           description="Train headless. Ctrl+C (or SIGTERM) stops after the "
+                           description="Train headless. Ctrl+C (or SIGTERM, or SIGHUP: a closed "
+                           "terminal) stops after the "
                            "current generation or episode with everything saved; --resume DIR "
                            "continues it. One live run per directory.")
     brain_argument(train, [k for k in registry.BRAINS if k.trains],
                    "the brain that learns (default: the config's, else ea; --agent is the "
                    "old name)")
-    train.add_argument("--config", metavar="NAME|TOML",
+    train.add_argument("--config", metavar="NAME|TOML", action=PathArgument,
                        help="settings: a preset's name (ea_paper; see --list-configs) or a "
                        "TOML file (default: the preset named as --brain, else ea's)")
     train.add_argument("--list-configs", action="store_true",
@@ -31,9 +32,12 @@ def add_parser(sub) -> None:
     train.add_argument("--cars", type=int,
                        help="cars (EA: the population, 40; TD3 / DDPG: cars sharing a memory, 1)")
     train.add_argument("--seed", type=int, help="run seed: tracks, networks, mutations")
-    train.add_argument("--out", metavar="DIR", help="run directory (default runs/AGENT-seedN-TIME)")
-    train.add_argument("--resume", metavar="DIR", help="continue the run in DIR")
-    train.add_argument("--track", metavar="FILE", help="train on this track JSON or gates CSV")
+    train.add_argument("--out", metavar="DIR", action=PathArgument,
+                       help="run directory (default runs/AGENT-seedN-TIME)")
+    train.add_argument("--resume", metavar="DIR", action=PathArgument,
+                       help="continue the run in DIR")
+    train.add_argument("--track", metavar="FILE", action=PathArgument,
+                       help="train on this track JSON or gates CSV")
     train.add_argument("--force", action="store_true",
                        help="delete the run in --out (every file of it) and start afresh")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -87,9 +91,27 @@ def run(args: argparse.Namespace) -> int:
     return train_loop(run, args.quiet)
 
 
+def off_the_terminal() -> None:
+    """Point stdout and stderr at /dev/null where they are a terminal (a character device):
+    after a hang-up (a closed terminal or ssh session, SIGHUP) every write to it fails
+    with EIO, and the run must still save, draw and print its end. A file or a pipe stays
+    (the log of ``racer train > log 2>&1``)."""
+    import os
+    import stat
+
+    for fd in (1, 2):  # what Python has buffered for them goes to /dev/null too
+        try:
+            if stat.S_ISCHR(os.fstat(fd).st_mode):
+                null = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(null, fd)
+                os.close(null)
+        except OSError:  # already closed: nothing to write to
+            pass
+
+
 def train_loop(run, quiet: bool) -> int:
-    """racer train's loop: a progress bar, and Ctrl+C or SIGTERM stopping after the current
-    unit (a second one stops at once)."""
+    """racer train's loop: a progress bar, and Ctrl+C, SIGTERM or SIGHUP (a closed
+    terminal) stopping after the current unit (a second Ctrl+C or SIGTERM stops at once)."""
     import signal
 
     from tqdm import tqdm
@@ -100,15 +122,23 @@ def train_loop(run, quiet: bool) -> int:
     session, unit = run.session, run.unit
     stop = {"asked": False}
 
+    hangup = getattr(signal, "SIGHUP", None)  # none on Windows
+
     def on_signal(signum, frame):
+        if signum == hangup:
+            off_the_terminal()
         if stop["asked"]:
+            if signum == hangup:  # one hang-up, told by the kernel and by the shell
+                return
             raise KeyboardInterrupt
         stop["asked"] = True
         name = "Ctrl+C" if signum == signal.SIGINT else signal.Signals(signum).name
-        print(f"\nracer: {name}: stopping after this {unit} ({name} again to stop now)",
+        again = "SIGTERM" if signum == hangup else name
+        print(f"\nracer: {name}: stopping after this {unit} ({again} again to stop now)",
               file=sys.stderr)
 
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    stoppers = [signal.SIGINT, signal.SIGTERM] + ([hangup] if hangup is not None else [])
+    previous = {s: signal.signal(s, on_signal) for s in stoppers}
     bar = tqdm(total=run.total, initial=session.index, disable=quiet, unit=f" {unit}s",
                dynamic_ncols=True, file=sys.stderr)
     column = session.brain.best_column
