@@ -225,6 +225,63 @@ def test_sigterm_stops_a_td3_run_after_its_episode_like_ctrl_c(tmp_path, tiny):
     assert sorted(p.name for p in out.iterdir()) == TD3_FILES  # the plot; no lock
 
 
+def wait_for_rows(history: Path, rows: int, drain=None) -> None:
+    deadline = time.time() + 120
+    while time.time() < deadline and not (
+            history.exists() and len(history.read_text().splitlines()) > rows):
+        if drain is not None:
+            drain()
+        time.sleep(0.1)
+
+
+def test_sighup_stops_a_run_after_its_generation_like_sigterm(tmp_path, tiny):
+    """kill -HUP, the output going to a pipe (or a log file): the run saves, draws and
+    unlocks, and says why it stopped."""
+    out = tmp_path / "run"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "racer.cli", "train", "--config", tiny["ea"], "--generations",
+         "100000", "--out", str(out), "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_rows(out / "history.csv", 2)
+    process.send_signal(signal.SIGHUP)
+    stdout, stderr = process.communicate(timeout=120)
+    assert process.returncode == 0, stderr
+    assert "SIGHUP: stopping after this generation" in stderr and "Traceback" not in stderr
+    rows = len(History.read_csv(out / "history.csv"))
+    assert f"{rows} generations" in stdout
+    assert sorted(p.name for p in out.iterdir()) == EA_FILES  # the plot; no lock
+
+
+def test_a_closed_terminal_stops_a_run_with_everything_saved(tmp_path, tiny):
+    """racer train in a terminal (a pty, its controlling terminal) that is closed: the
+    kernel hangs it up and sends SIGHUP; every write to it fails from then on, the progress
+    bar's and the last line's too, and the run still ends as after Ctrl+C, exit 0."""
+    import fcntl
+    import termios
+
+    out = tmp_path / "run"
+    terminal, side = os.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "racer.cli", "train", "--config", tiny["ea"], "--generations",
+         "100000", "--out", str(out)], stdin=side, stdout=side, stderr=side,
+        start_new_session=True, preexec_fn=lambda: fcntl.ioctl(0, termios.TIOCSCTTY, 0))
+    os.close(side)
+    os.set_blocking(terminal, False)
+
+    def drain() -> None:  # read what the bar writes, as a terminal does
+        try:
+            os.read(terminal, 1 << 16)
+        except OSError:
+            pass
+
+    wait_for_rows(out / "history.csv", 2, drain)
+    os.close(terminal)  # the window closed, the ssh session gone
+    assert process.wait(timeout=120) == 0
+    assert sorted(p.name for p in out.iterdir()) == EA_FILES
+    with np.load(out / "state.npz") as state:
+        assert int(state["index"]) == len(History.read_csv(out / "history.csv"))
+
+
 def test_temp_files_of_killed_writes_are_deleted_on_the_next_start(tmp_path, tiny):
     out = tmp_path / "run"
     assert train_ea(tiny["ea"], out) == 0
