@@ -104,13 +104,17 @@ def test_the_window_keeps_its_least_size_and_text_stays_readable(tmp_path, monke
     window.close()
 
 
-def test_a_bigger_window_shows_the_track_larger(tmp_path):
+def test_every_window_shows_the_same_stretch_of_track(tmp_path):
+    tiny = ea_window(tmp_path, 640, 360, 1)
     small, big = ea_window(tmp_path, 1280, 720, 1), ea_window(tmp_path, 3840, 2160, 1)
-    # the same zoom, three times the window: three times the px per world px
-    assert big.race.camera.zoom == small.race.camera.zoom
+    # the same zoom, three times the window: three times the px per world px; half the
+    # window: half, though its text stops shrinking at MIN_SCALE
+    assert big.race.camera.zoom == small.race.camera.zoom == tiny.race.camera.zoom
     assert big.race.camera.magnification == pytest.approx(3 * small.race.camera.magnification)
-    small.close()
-    big.close()
+    assert tiny.race.camera.magnification == pytest.approx(small.race.camera.magnification / 2)
+    assert tiny.ui_scale == pytest.approx(MIN_SCALE)
+    for window in (tiny, small, big):
+        window.close()
 
 
 def test_each_car_carries_the_mark_the_leaderboard_shows(tmp_path):

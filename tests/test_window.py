@@ -286,6 +286,10 @@ def test_the_speed_line_shows_the_real_time_factor_beside_the_one_asked(tmp_path
     window.run_frames(frames=70)
     line = next(line for line in window.race.status_lines() if line.startswith("speed"))
     assert line.startswith("speed 16x (real ") and "fps" in line
+    press(window, key.P)  # paused: nothing ticks, so no real speed to show
+    window.run_frames(frames=2)
+    line = next(line for line in window.race.status_lines() if line.startswith("speed"))
+    assert line.startswith("speed 16x ") and "real" not in line
     window.close()
 
 

@@ -86,7 +86,8 @@ class Pacer:
         return ticks * TICK / span if span > 0 else 0.0
 
 
-def speed_text(speed: float | str, real_factor: float) -> str:
-    """The HUD's speed: the one asked and, beside it, the one achieved."""
+def speed_text(speed: float | str, real_factor: float | None) -> str:
+    """The HUD's speed: the one asked and, beside it, the one achieved (None: nothing
+    ticks now, paused, counting down or waiting for a key, so there is none to show)."""
     asked = "max" if speed == "max" else f"{float(speed):g}x"
-    return f"speed {asked} (real {real_factor:.1f}x)"
+    return f"speed {asked}" + ("" if real_factor is None else f" (real {real_factor:.1f}x)")

@@ -35,6 +35,7 @@ from racer.ui.keys import KEYMAP
 from racer.ui.pace import FRAME_BUDGET, SPEEDS, Pacer, speed_text
 from racer.ui.panels.hud import race_status
 from racer.ui.panels.minimap import fit_track
+from racer.ui.panels.overlay import ui_scale
 from racer.ui.panels.race_panels import RacePanels
 from racer.ui.runs import WindowRun
 from racer.ui.world.camera import Camera
@@ -235,7 +236,9 @@ class RacePage:
         """The world through the camera (unless the training view skips it), then the
         panels in window px."""
         world = self.session.world
-        self.camera.screen = scale  # a bigger window: the same track, larger
+        # The same stretch of track in every window, larger in a larger one: the window's
+        # own ratio, not the text's scale, which stops at MIN_SCALE to stay readable.
+        self.camera.screen = ui_scale(width, height) * self.app.get_pixel_ratio()
         if not self.training_view:
             self.app.view = self.camera.view(width, height)
             ghost = self.ghost.pose(world) if self.ghost is not None else None
@@ -300,7 +303,8 @@ class RacePage:
     def status_lines(self) -> list[str]:
         """The HUD's lines (panels.hud.race_status), in a race of several drivers with the
         camera's line after the followed car's."""
-        speed = speed_text(SPEEDS[self.speed_index], self.pacer.real_factor)
+        still = self.paused or bool(self.waiting) or self.countdown > 0
+        speed = speed_text(SPEEDS[self.speed_index], None if still else self.pacer.real_factor)
         lines = race_status(self.kind.title, self.kind.unit, self.session, self.selected,
                             speed, self.pacer.fps, self.paused,
                             self.debug and not self.panels.show_network,  # (it shows them)
