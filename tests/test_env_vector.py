@@ -214,6 +214,31 @@ def test_vector_env_reset_mask_resets_only_those_sub_envs():
         envs.reset(options={"reset_mask": np.ones(3, dtype=bool)})
 
 
+@pytest.mark.parametrize("mode", list(AutoresetMode))
+def test_an_all_false_reset_mask_resets_nothing_and_returns_the_observations(mode):
+    """A loop that resets ``terminated | truncated`` after every step: on a step where none
+    ended, nothing resets, the observations and every race go on as they were."""
+    envs = RaceVectorEnv(num_envs=3, autoreset_mode=mode)
+    with pytest.raises(ResetNeeded, match="reset_mask is all False before the first reset"):
+        envs.reset(options={"reset_mask": np.zeros(3, dtype=bool)})
+    envs.reset(seed=1)
+    for _ in range(10):
+        obs, *_ = envs.step(np.array([[0.0, 1.0]] * 3))
+    ticks = [world.tick for world in envs.worlds]
+    same, info = envs.reset(seed=7, options={"reset_mask": np.zeros(3, dtype=bool)})
+    np.testing.assert_array_equal(same, obs)
+    assert same.dtype == np.float32 and same.shape == (3, 6)
+    assert [world.tick for world in envs.worlds] == ticks == [10, 10, 10]
+    assert "_score" in info and not any(mask.any() for key, mask in info.items()
+                                        if key.startswith("_"))
+    after = envs.step(np.array([[0.0, 1.0]] * 3))[0]
+    twin = RaceVectorEnv(num_envs=3, autoreset_mode=mode)
+    twin.reset(seed=1)
+    for _ in range(11):
+        expected = twin.step(np.array([[0.0, 1.0]] * 3))[0]
+    np.testing.assert_array_equal(after, expected)  # as if there had been no reset
+
+
 def test_vector_env_rejects_bad_actions():
     envs = RaceVectorEnv(num_envs=2)
     envs.reset(seed=0)

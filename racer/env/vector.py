@@ -73,7 +73,10 @@ class RaceVectorEnv(VectorEnv):
 
     ``reset(seed=s)`` seeds sub-env i with ``s + i`` (a list: one seed each), as
     SyncVectorEnv does; ``options``: RaceEnv's track options (every reset sub-env races
-    that track) and ``reset_mask`` (N,) bool, to reset only those sub-envs.
+    that track) and ``reset_mask`` (N,) bool, to reset only those sub-envs; an all-False
+    mask resets none and returns the observations as they are (after a first reset;
+    gymnasium's SyncVectorEnv raises ValueError instead), so a loop may pass
+    ``terminated | truncated`` every step.
     ``render_mode="rgb_array"``: ``render()`` returns N frames (400, 640, 3) uint8.
     """
 
@@ -167,6 +170,13 @@ class RaceVectorEnv(VectorEnv):
                 raise EnvArgumentError(f"seed: {len(seeds)} seeds; allowed: None, an int or "
                                        f"{n} seeds, one a sub-env")
         envs = np.flatnonzero(mask)
+        if len(envs) == 0:  # nothing to reset: where every sub-env is now
+            if self.world is None:
+                raise ResetNeeded("reset options: reset_mask is all False before the first "
+                                  "reset(), so there is no observation to return; allowed: "
+                                  "at least one True the first time")
+            return self.world.observe(), batched(
+                self._infos(envs, np.zeros(0, dtype=np.int64)), envs, n)
         for i in envs.tolist():
             if seeds[i] is not None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
