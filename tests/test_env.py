@@ -6,6 +6,7 @@ test_env_vector.py."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -258,6 +259,83 @@ def test_bad_arguments_name_themselves(kwargs, named):
         RaceEnv(**kwargs)
     assert str(caught.value).startswith(named)
     assert isinstance(caught.value, ValueError) and isinstance(caught.value, ConfigError)
+
+
+HUGE = 10**5000  # Python refuses to write an int of more than 4,300 digits
+
+
+@pytest.mark.parametrize("where, value", [
+    ("track", [[0.0, 0.0]] * 2_000_000),
+    ("track", np.zeros((1_000_000, 2, 2))),
+    ("track", HUGE),
+    ("track_seed", HUGE),
+    ("track_seed", np.arange(10**6)),
+    ("track_seed", [0] * 10**6),
+    ("num_tracks", HUGE),
+    ("max_ticks", np.float64("nan")),
+    ("reward", np.array(["paper", "progress"])),
+    ("render_mode", ["rgb_array"] * 10**6),
+    ("crash_penalty", float("inf")),
+    ("car", {"max_speed": float("nan")}),
+], ids=["2e6 points", "an array", "5,000 digits", "seed of 5,000 digits", "seed array",
+        "seed list", "num_tracks of 5,000 digits", "NaN max_ticks", "reward array",
+        "render_mode list", "inf penalty", "car dict"])
+def test_oversized_or_odd_arguments_are_one_short_line(where, value):
+    """Through make(...), the constructor or reset(options=...): one short line, never the
+    whole value written out (millions of points took seconds and 36 MB of message) nor
+    Python's ValueError for an int it will not write."""
+    calls = [] if where == "track_seed" else [lambda: RaceEnv(**{where: value})]
+    if where == "track":
+        calls += [lambda: gymnasium.make(ENV_ID, track=value)]
+    if where in ("track", "track_seed"):
+        calls += [lambda: RaceEnv().reset(options={where: value}),
+                  lambda: racer.env.RaceVectorEnv(2).reset(options={where: value})]
+    for call in calls:
+        with pytest.raises(EnvArgumentError) as caught:
+            call()
+        message = str(caught.value)
+        assert "\n" not in message and len(message) < 200, message
+        assert message.startswith((f"{where} = ", f"reset options: {where} = "))
+
+
+@pytest.fixture
+def track_file(tmp_path):
+    """A generated track's JSON, changed: one of its numbers, or its walls made long."""
+    from racer.track import generate_track
+
+    path = tmp_path / "track.json"
+    generate_track(3).save(path)
+    text = path.read_text()
+
+    def changed(how: str):
+        data = json.loads(text)
+        if how == "too many points":
+            data["left"] = data["left"] * 100  # 10,000 points a wall at most
+            return write(json.dumps(data))
+        first = json.dumps(data["left"][0][0])
+        number = {"NaN": "NaN", "Infinity": "1e400", "huge": "9" * 400}[how]
+        return write(text.replace(first, number, 1))
+
+    def write(new: str):
+        path.write_text(new)
+        return path
+
+    return changed
+
+
+@pytest.mark.parametrize("how", ["NaN", "Infinity", "huge", "too many points"])
+def test_a_track_file_with_non_finite_or_oversized_data_is_one_racer_error_line(track_file,
+                                                                                how):
+    """make(..., track=FILE) and reset(options={"track": FILE}) read the file with the
+    track readers' own checks (racer/track/formats.py): one line naming the file."""
+    path = track_file(how)
+    for call in (lambda: gymnasium.make(ENV_ID, track=str(path)),
+                 lambda: RaceEnv().reset(options={"track": path}),
+                 lambda: racer.env.RaceVectorEnv(2).reset(options={"track": str(path)})):
+        with pytest.raises(racer.errors.RacerError) as caught:
+            call()
+        message = str(caught.value)
+        assert message.startswith(str(path)) and "\n" not in message and len(message) < 300
 
 
 # ---------------------------------------------------------------------------------- info

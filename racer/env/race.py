@@ -10,7 +10,9 @@ range (Procgen's ``start_level`` / ``num_levels`` are ``start_track`` / ``num_tr
 
 from __future__ import annotations
 
+import math
 import os
+import reprlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -56,12 +58,32 @@ def action_space() -> spaces.Box:
                       np.array([1.0, 1.0], dtype=np.float32), dtype=np.float32)
 
 
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 2, 40, 40, 40
+for _kind in ("maxlist", "maxtuple", "maxdict", "maxset", "maxfrozenset", "maxdeque"):
+    setattr(_SHORT, _kind, 4)
+
+
+def shown(value: Any) -> str:
+    """A value as an error message shows it: one short line whatever was passed (a list of
+    millions of points by its first few, an array by its shape, a whole number of 5,000
+    digits by its size: Python refuses to write one of more than 4,300), never the time and
+    memory the whole repr would take."""
+    if isinstance(value, np.ndarray) and value.size != 1:
+        return f"an array of shape {value.shape}, {value.dtype}"
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
+        digits = math.floor(value.bit_length() * math.log10(2)) + 1
+        return f"a whole number of about {digits:,} digits"
+    return " ".join(_SHORT.repr(value).split())  # numpy's reprs span lines
+
+
 def whole(value: Any, name: str, low: int, high: int = SEED_LIMIT) -> int:
     """``value`` as an int in [low, high); EnvArgumentError naming ``name`` otherwise."""
     if (isinstance(value, bool) or not isinstance(value, int | np.integer)
             or not low <= value < high):
-        upper = "" if high == SEED_LIMIT else f" and < {high}"
-        raise EnvArgumentError(f"{name} = {value!r}; allowed: a whole number >= {low}{upper}")
+        upper = " and < 2**63" if high == SEED_LIMIT else f" and < {high}"
+        raise EnvArgumentError(f"{name} = {shown(value)}; allowed: a whole number >= "
+                               f"{low}{upper}")
     return int(value)
 
 
@@ -86,7 +108,7 @@ def load_track(value: Any, name: str) -> Track:
         return value
     if isinstance(value, str | os.PathLike):
         return Track.from_file(value)
-    raise EnvArgumentError(f"{name} = {value!r}; allowed: a racer.track.Track or the path "
+    raise EnvArgumentError(f"{name} = {shown(value)}; allowed: a racer.track.Track or the path "
                            "of a track file (JSON or gates CSV)")
 
 
@@ -96,7 +118,7 @@ def track_choice(options: Mapping[str, Any] | None) -> Track | int | None:
         return None
     unknown = [key for key in options if key not in TRACK_OPTIONS]
     if unknown:
-        raise EnvArgumentError(f"reset options: unknown key {unknown[0]!r}; allowed: "
+        raise EnvArgumentError(f"reset options: unknown key {shown(unknown[0])}; allowed: "
                                f"{', '.join(TRACK_OPTIONS)}")
     if len(options) > 1:
         raise EnvArgumentError("reset options: track_seed and track both given; allowed: "
@@ -112,17 +134,18 @@ def check_arguments(reward: str, track: Any, max_ticks: int, render_mode: str | 
                     ) -> tuple[TrackSet, Track | None, CarParams]:
     """The training set, the fixed track (None: tracks from the set) and the car;
     EnvArgumentError naming the argument and what is allowed for anything else."""
-    if reward not in REWARDS:
-        raise EnvArgumentError(f"reward = {reward!r}; allowed: {', '.join(REWARDS)}")
+    if not (isinstance(reward, str) and reward in REWARDS):
+        raise EnvArgumentError(f"reward = {shown(reward)}; allowed: {', '.join(REWARDS)}")
     whole(max_ticks, "max_ticks", 1)
-    if render_mode is not None and render_mode not in render_modes:
+    if render_mode is not None and not (isinstance(render_mode, str)
+                                        and render_mode in render_modes):
         allowed = ", ".join(["None", *render_modes])
-        raise EnvArgumentError(f"render_mode = {render_mode!r}; allowed: {allowed}")
+        raise EnvArgumentError(f"render_mode = {shown(render_mode)}; allowed: {allowed}")
     if car is not None and not isinstance(car, CarParams):
-        raise EnvArgumentError(f"car = {car!r}; allowed: None or a racer.car.params.CarParams")
+        raise EnvArgumentError(f"car = {shown(car)}; allowed: None or a racer.car.params.CarParams")
     if not (isinstance(crash_penalty, int | float) and not isinstance(crash_penalty, bool)
             and np.isfinite(crash_penalty) and crash_penalty >= 0):
-        raise EnvArgumentError(f"crash_penalty = {crash_penalty!r}; allowed: a number >= 0")
+        raise EnvArgumentError(f"crash_penalty = {shown(crash_penalty)}; allowed: a number >= 0")
     tracks = TrackSet(num_tracks, start_track)
     fixed = None if track is None else load_track(track, "track")
     return tracks, fixed, car or CarParams()

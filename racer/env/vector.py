@@ -28,6 +28,7 @@ from racer.env.race import (
     check_arguments,
     frame_renderer,
     observation_space,
+    shown,
     track_choice,
     whole,
 )
@@ -94,9 +95,10 @@ class RaceVectorEnv(VectorEnv):
         tracks, fixed, params = check_arguments(
             reward, track, max_ticks, render_mode, self.metadata["render_modes"], car,
             crash_penalty, num_tracks, start_track)
-        mode = AUTORESET_MODES.get(getattr(autoreset_mode, "value", str(autoreset_mode)))
+        key = getattr(autoreset_mode, "value", autoreset_mode)
+        mode = AUTORESET_MODES.get(key) if isinstance(key, str) else None
         if mode is None:
-            raise EnvArgumentError(f"autoreset_mode = {autoreset_mode!r}; allowed: an "
+            raise EnvArgumentError(f"autoreset_mode = {shown(autoreset_mode)}; allowed: an "
                                    f"AutoresetMode or one of {', '.join(AUTORESET_MODES)}")
         if max_episode_steps is not None:
             whole(max_episode_steps, "max_episode_steps", 1)
