@@ -17,7 +17,7 @@ from typing import Any
 from racer import presets
 from racer.car.params import CarParams
 from racer.errors import ConfigError
-from racer.files import atomic_write_text, read_text
+from racer.files import FLOAT_LIMIT, atomic_write_text, read_text, short_reason
 from racer.reward import REWARDS
 
 UPDATES_PER = ("car_step", "tick")
@@ -29,6 +29,44 @@ MAX_VALUES = 20_000_000
 """The most parameters in one population, networks times parameters each (160 MB of
 float64; the EA holds a few copies while it breeds): the paper's 40 networks of 48 have
 1,920, and 40 networks of 500,000 parameters still fit."""
+MAX_LAYERS = 10
+"""The most layer sizes one network may list, input and output included: 8 hidden layers
+(the paper's networks have 2)."""
+MAX_ROUNDS = 1000
+"""The most tracks one EA generation races (evolution.tracks_per_generation; default 8)."""
+MAX_RACING = 100_000
+"""The most cars one generation races at once: population times tracks_per_generation,
+when its rounds race side by side in one World (the default's 40 x 8 = 320)."""
+MAX_SCALE = 1000.0
+"""The largest init_scale and mutation_rate: weights of that size already saturate every
+sigmoid (the defaults: 0.5 and 0.6)."""
+MAX_TD3_WIDTH = 4096
+"""The widest hidden layer of a TD3 / DDPG network."""
+MAX_TD3_VALUES = 5_000_000
+"""The most parameters of one TD3 / DDPG network, the actor or one critic: [2048, 2048]
+has 4.2 million, the paper's [32, 32] 1,300. A model.pt holds 12 networks' worth (the
+targets and Adam's two moments besides), at most 240 MB of float32."""
+TD3_HIDDEN_ALLOWED = (f"a list of 1 to {MAX_LAYERS - 2} layer sizes from 1 to "
+                      f"{MAX_TD3_WIDTH}, at most {MAX_TD3_VALUES:,} parameters a network, "
+                      "e.g. [32, 32]")
+MAX_UNITS = 10_000_000
+"""The most generations or episodes one run may ask for."""
+MAX_VALIDATION_TRACKS = 1000
+"""The most validation tracks (run.validation_tracks; default 20)."""
+CONFIG_LIMIT = 2**20
+"""The most bytes a config file or sweep spec may hold (the presets: under 3 kB)."""
+
+
+def td3_hidden_ok(hidden: object, inputs: int = 6 + 2, outputs: int = 1) -> bool:
+    """Whether ``hidden`` is a TD3 network's hidden layer sizes racer builds: 1 to 8 whole
+    numbers from 1 to MAX_TD3_WIDTH, a network of inputs -> hidden -> outputs of at most
+    MAX_TD3_VALUES parameters (the critic's 8 inputs and 1 output bound the actor's 6 and 2
+    too). Checked before any layer is allocated."""
+    if (not isinstance(hidden, list | tuple) or not 1 <= len(hidden) <= MAX_LAYERS - 2
+            or not all(type(h) is int and 1 <= h <= MAX_TD3_WIDTH for h in hidden)):
+        return False
+    sizes = [inputs, *hidden, outputs]
+    return sum(a * b + b for a, b in zip(sizes[:-1], sizes[1:], strict=True)) <= MAX_TD3_VALUES
 
 
 @dataclass(frozen=True)
@@ -67,17 +105,25 @@ class EvolutionConfig:
                  f"a whole number from 2 to {MAX_NETWORKS:,}")
         _require(source, "evolution.parents", 1 <= self.parents <= self.population,
                  f"a whole number from 1 to population ({self.population})")
-        _require(source, "evolution.mutation_rate", self.mutation_rate >= 0.0, "a number >= 0")
+        _require(source, "evolution.mutation_rate", 0.0 <= self.mutation_rate <= MAX_SCALE,
+                 f"a number from 0 to {MAX_SCALE:g}")
         _require(source, "evolution.mutation_share", 0.0 <= self.mutation_share <= 1.0,
                  "a number in [0, 1]")
         _require(source, "evolution.mutation", self.mutation in ("uniform", "gaussian"),
                  "uniform or gaussian")
-        _require(source, "evolution.init_scale", self.init_scale > 0, "a number > 0")
-        _require(source, "evolution.tracks_per_generation", self.tracks_per_generation >= 1,
-                 "a whole number >= 1")
-        _require(source, "evolution.shape", len(self.shape) >= 2 and self.shape[0] == 6
-                 and self.shape[-1] == 2 and all(s >= 1 for s in self.shape),
-                 "a list of layer sizes from 6 to 2, e.g. [6, 4, 4, 2]")
+        _require(source, "evolution.init_scale", 0 < self.init_scale <= MAX_SCALE,
+                 f"a number above 0 and at most {MAX_SCALE:g}")
+        _require(source, "evolution.tracks_per_generation",
+                 1 <= self.tracks_per_generation <= MAX_ROUNDS,
+                 f"a whole number from 1 to {MAX_ROUNDS:,}")
+        _require(source, "evolution.tracks_per_generation",
+                 self.population * self.tracks_per_generation <= MAX_RACING,
+                 f"at most {MAX_RACING:,} cars racing at once, population "
+                 f"({self.population:,}) times tracks_per_generation")
+        _require(source, "evolution.shape", 2 <= len(self.shape) <= MAX_LAYERS
+                 and self.shape[0] == 6 and self.shape[-1] == 2
+                 and all(s >= 1 for s in self.shape),
+                 f"a list of 2 to {MAX_LAYERS} layer sizes from 6 to 2, e.g. [6, 4, 4, 2]")
         weights = sum(a * b + (b if self.biases else 0)
                       for a, b in zip(self.shape[:-1], self.shape[1:], strict=True))
         _require(source, "evolution.shape", self.population * weights <= MAX_VALUES,
@@ -196,9 +242,8 @@ class TD3Config:
                  " or ".join(UPDATES_PER))
         _require(source, "td3.reward", self.reward in REWARDS, ", ".join(REWARDS))
         for key in ("actor_hidden", "critic_hidden"):
-            _require(source, f"td3.{key}", 1 <= len(getattr(self, key)) <= 8
-                     and 1 <= min(getattr(self, key)) and max(getattr(self, key)) <= 4096,
-                     "a list of 1 to 8 layer sizes from 1 to 4096, e.g. [32, 32]")
+            _require(source, f"td3.{key}", td3_hidden_ok(getattr(self, key)),
+                     TD3_HIDDEN_ALLOWED)
 
     def as_ddpg(self) -> TD3Config:
         """DDPG: the same machinery with one critic, no target smoothing and no delay."""
@@ -263,13 +308,14 @@ class Config:
         r = self.run
         _require(source, "run.seed", 0 <= r.seed < 2**31, "a whole number in [0, 2**31)")
         for key in ("generations", "episodes"):
-            _require(source, f"run.{key}", 1 <= getattr(r, key) <= 10_000_000,
-                     "a whole number from 1 to 10,000,000")
+            _require(source, f"run.{key}", 1 <= getattr(r, key) <= MAX_UNITS,
+                     f"a whole number from 1 to {MAX_UNITS:,}")
         _require(source, "run.max_ticks", 1 <= r.max_ticks <= 1_000_000,
                  "a whole number from 1 to 1,000,000")
         _require(source, "run.validate_every", r.validate_every >= 0, "a whole number >= 0")
-        _require(source, "run.validation_tracks", 1 <= r.validation_tracks <= 1000,
-                 "a whole number from 1 to 1000")
+        _require(source, "run.validation_tracks",
+                 1 <= r.validation_tracks <= MAX_VALIDATION_TRACKS,
+                 f"a whole number from 1 to {MAX_VALIDATION_TRACKS:,}")
         self.evolution.check(source)
         self.td3.check(source)
         self.race.check(source)
@@ -290,14 +336,23 @@ def load_config(path: str | os.PathLike[str] | None) -> Config:
         return Config().check()
     path = presets.resolve(path, "--config")
     source = str(path)
-    text = read_text(path, "a TOML file", ConfigError)
+    return config_from_dict(read_toml(path, "a TOML file"), source)
+
+
+def read_toml(path: str | os.PathLike[str], what: str) -> dict:
+    """The tables of the TOML file ``path`` (a regular file of at most CONFIG_LIMIT bytes);
+    ConfigError naming the file for any fault: unreadable, not TOML, nested too deeply, or
+    an integer of over 4,300 digits (tomllib's int() refuses it with a bare ValueError)."""
+    text = read_text(path, what, ConfigError, CONFIG_LIMIT)
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{source}: not valid TOML ({error})") from None
+        raise ConfigError(f"{path}: not valid TOML ({error})") from None
     except RecursionError:
-        raise ConfigError(f"{source}: not valid TOML (nested too deeply)") from None
-    return config_from_dict(data, source)
+        raise ConfigError(f"{path}: not valid TOML (nested too deeply)") from None
+    except ValueError as error:  # tomllib's int() of a number over 4,300 digits
+        why = "an integer of over 4,300 digits" if "digits" in str(error) else short_reason(error)
+        raise ConfigError(f"{path}: not valid TOML ({why})") from None
 
 
 def config_from_dict(data: dict, source: str = "config") -> Config:
@@ -365,8 +420,10 @@ def _coerce(value: Any, default: Any, source: str, key: str) -> Any:
         ok = isinstance(value, int) and not isinstance(value, bool)
         kind = "a whole number"
     elif isinstance(default, float):
-        ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(
-            value)
+        # a whole number past float's range (TOML reads 1 and 400 zeros as an int) is no
+        # number a setting takes: float() of it would raise OverflowError
+        ok = (isinstance(value, float) and math.isfinite(value)) or (
+            isinstance(value, int) and not isinstance(value, bool) and abs(value) <= FLOAT_LIMIT)
         kind = "a finite number"
         value = float(value) if ok else value
     elif isinstance(default, str):
@@ -380,7 +437,11 @@ def _coerce(value: Any, default: Any, source: str, key: str) -> Any:
     else:  # pragma: no cover - every field has one of the types above
         ok, kind = True, ""
     if not ok:
-        raise ConfigError(f"{source}: {key} = {value!r}; allowed: {kind}")
+        shown = repr(value)  # at most 4,300 digits: tomllib reads no longer int
+        if len(shown) > 60:
+            shown = (f"{shown[:12]}... ({len(shown):,} digits)" if isinstance(value, int)
+                     else f"{shown[:48]} ...")
+        raise ConfigError(f"{source}: {key} = {shown}; allowed: {kind}")
     return value
 
 

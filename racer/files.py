@@ -8,6 +8,8 @@ import math
 import os
 import re
 import secrets
+import stat
+import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -76,25 +78,52 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, sync: bool = Fals
 def read_bytes(path: str | os.PathLike[str], what: str,
                error: type[Exception] | None = None, limit: int | None = None) -> bytes:
     """The bytes of file ``path``; for every fault ``error`` (RacerError by default) with a
-    message naming the file: no such file, a directory (not ``what``, e.g. "a track file"),
-    permission denied, larger than ``limit`` bytes (when given), or the system's reason."""
+    message naming the file: an empty path, no such file, a directory, a FIFO, a device or
+    a socket (not ``what``, e.g. "a track file": only regular files are read, so nothing
+    waits for a writer or reads without end), permission denied, larger than ``limit``
+    bytes (when given), or the system's reason. The file is looked at (stat) before it is
+    opened and again (fstat) after: opened with O_NONBLOCK, a FIFO swapped in between
+    does not block either."""
     error = error or RacerError
+    name = os.fspath(path)
+    if not name:
+        raise error(f"'': an empty path; allowed: the path of {what}")
     try:
-        with open(path, "rb") as f:
-            if limit is not None and os.fstat(f.fileno()).st_size > limit:
+        _regular(os.stat(path), path, what, error)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+        with os.fdopen(fd, "rb") as f:
+            size = _regular(os.fstat(f.fileno()), path, what, error).st_size
+            if limit is not None and size > limit:
                 raise error(too_large(path, what, limit))
             raw = f.read() if limit is None else f.read(limit + 1)
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise error(f"{path}: is a directory, not {what}") from None
+    except NotADirectoryError:
+        raise error(f"{path}: no such file (a part of the path is not a directory)") from None
     except PermissionError:
         raise error(f"{path}: permission denied") from None
+    except ValueError:  # os.stat's "embedded null byte"
+        raise error(f"{name!r}: a path holding a NUL byte; allowed: the path of {what}"
+                    ) from None
     except OSError as e:
         raise error(f"{path}: cannot read ({e.strerror or short_reason(e)})") from None
-    if limit is not None and len(raw) > limit:  # a pipe, or a file that grew meanwhile
+    if limit is not None and len(raw) > limit:  # a file that grew meanwhile
         raise error(too_large(path, what, limit))
     return raw
+
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def _regular(status: os.stat_result, path, what: str, error: type[Exception]
+             ) -> os.stat_result:
+    """status, when it is a regular file's; else ``error`` saying what the file is."""
+    if not stat.S_ISREG(status.st_mode):
+        kind = next((k for test, k in _KINDS if test(status.st_mode)), "not a regular file")
+        raise error(f"{path}: is {kind}, not {what}; allowed: a regular file")
+    return status
 
 
 def too_large(path: str | os.PathLike[str], what: str, limit: int) -> str:
@@ -125,6 +154,38 @@ def short_reason(error: BaseException, limit: int = 120) -> str:
     if len(text) > limit:
         text = text[: limit - 4].rsplit(" ", 1)[0] + " ..."
     return text
+
+
+FLOAT_LIMIT = sys.float_info.max
+"""The largest magnitude a number in a file may have: a float64's (about 1.8e308)."""
+
+
+class JsonError(ValueError):
+    """Why a text is not JSON racer reads, as one short phrase."""
+
+
+def parse_json(text: str):
+    """json.loads of ``text``, every fault a JsonError of one phrase: the parser's message
+    and place, nesting too deep, or an integer too large for a float. (json reads
+    ``1e400`` as inf, which the readers' finiteness checks refuse, but a 400-digit integer
+    as a Python int, which float() and numpy refuse with OverflowError; past 4,300 digits
+    int() itself refuses it.)"""
+    import json
+
+    def whole(literal: str) -> int:
+        digits = literal.lstrip("-")
+        if len(digits) > 309 or abs(value := int(literal)) > FLOAT_LIMIT:
+            shown = literal if len(literal) <= 24 else f"{literal[:12]}... ({len(digits):,} digits)"
+            raise JsonError(f"the integer {shown} is too large; allowed: numbers of "
+                            f"magnitude at most {FLOAT_LIMIT:.2g}")
+        return value
+
+    try:
+        return json.loads(text, parse_int=whole)
+    except json.JSONDecodeError as e:
+        raise JsonError(f"{e.msg} at line {e.lineno} column {e.colno}") from None
+    except RecursionError:
+        raise JsonError("nested too deeply") from None
 
 
 def read_npz(path: str | os.PathLike[str], what: str,
@@ -168,6 +229,8 @@ DEFLATE_RATIO = 1100
 
 
 def _not_a_zip(raw: bytes) -> str:
+    if not raw:
+        return "an empty file, 0 bytes"
     if raw.startswith(b"\x93NUMPY"):
         return "a single .npy array, not an .npz archive of them"
     if raw.startswith(b"\x80"):
@@ -175,18 +238,30 @@ def _not_a_zip(raw: bytes) -> str:
     return "not an .npz archive (a zip of .npy arrays)"
 
 
+def zip_sizes(archive, size: int, limit: int | None) -> str | None:
+    """Why a zip archive of ``size`` bytes would unpack to too much, read from its directory
+    alone (nothing is unpacked): an entry claiming more bytes than deflate can make of its
+    compressed ones (a zip bomb, or damage), or entries over ``limit`` bytes in all; else
+    None."""
+    total = 0
+    for info in archive.infolist():
+        if info.compress_size > size or info.file_size > DEFLATE_RATIO * info.compress_size + 64:
+            return f"entry {info.filename!r} claims {info.file_size:,} bytes: damaged"
+        total += info.file_size
+        if limit is not None and total > limit:
+            return (f"its entries unpack to over {limit / 2**20:g} MB; allowed: at most "
+                    f"{limit / 2**20:g} MB")
+    return None
+
+
 def _check_entries(archive, size: int, limit: int | None) -> None:
     """Refuse (_NotNpz) an archive whose entries claim more bytes than they can hold, more
     than ``limit`` in all, or arrays of Python objects."""
-    total = 0
+    problem = zip_sizes(archive, size, limit)
+    if problem is not None:
+        raise _NotNpz(problem)
     for info in archive.infolist():
         name = info.filename.removesuffix(".npy")
-        if info.compress_size > size or info.file_size > DEFLATE_RATIO * info.compress_size + 64:
-            raise _NotNpz(f"entry {name!r} claims {info.file_size:,} bytes: damaged")
-        total += info.file_size
-        if limit is not None and total > limit:
-            raise _NotNpz(f"its arrays unpack to over {limit / 2**20:g} MB; allowed: at most "
-                          f"{limit / 2**20:g} MB")
         with archive.open(info) as entry:
             header = _npy_header(entry)
         if header is None:

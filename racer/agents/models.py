@@ -13,7 +13,6 @@ lists; no biases, linear hidden layers, sigmoid outputs, steer = 2 * out0 - 1.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -21,8 +20,19 @@ import numpy as np
 
 from racer.agents.mlp import HIDDEN, MLPPopulation, genome_size, too_big
 from racer.car.params import NAMES, CarParams, car_record, car_table
+from racer.config import MAX_LAYERS
 from racer.errors import ConfigError, RacerError
-from racer.files import NO_PICKLES, atomic_write, read_bytes, read_npz, read_text, short_reason
+from racer.files import (
+    NO_PICKLES,
+    JsonError,
+    atomic_write,
+    parse_json,
+    read_bytes,
+    read_npz,
+    read_text,
+    short_reason,
+    zip_sizes,
+)
 
 FORMAT, VERSION = "racer-mlp", 2
 NETWORK_FILE = "model.npz"
@@ -34,6 +44,10 @@ NETWORK_LIMIT = 160 * 2**20
 builds (mlp.MAX_VALUES float64, 160,000,000 bytes) and room for the rest."""
 SAVE_LIMIT = 64 * 2**20
 """The most bytes an original-game save (.json) may hold (the game's are under 10 kB)."""
+TORCH_LIMIT = 256 * 2**20
+"""The most bytes a TD3 / DDPG model file (.pt) may hold, packed or unpacked: the largest
+networks td3 builds (config.MAX_TD3_VALUES) take 240 MB with their targets and Adam's
+moments; the default's, 75 kB."""
 
 
 class ModelError(RacerError):
@@ -95,12 +109,9 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
     source = str(path)
     text = read_text(path, "a saved network", ModelError, SAVE_LIMIT)
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ModelError(f"{source}: not a JSON save ({error.msg} at line {error.lineno} "
-                         f"column {error.colno})") from None
-    except RecursionError:
-        raise ModelError(f"{source}: not a JSON save (nested too deeply)") from None
+        data = parse_json(text)
+    except JsonError as error:
+        raise ModelError(f"{source}: not a JSON save ({error})") from None
     if not isinstance(data, dict) or "settings" not in data or "weights" not in data:
         raise ModelError(f"{source}: an original-game save needs keys 'settings' and 'weights'")
     settings, weights = data["settings"], data["weights"]
@@ -109,7 +120,7 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
     shape = settings.get("shape")
     if not isinstance(shape, list) or not all(isinstance(s, int) and not isinstance(s, bool)
                                               for s in shape):
-        shown = json.dumps(shape)
+        shown = repr(shape) if len(repr(shape)) <= 60 else repr(shape)[:56] + " ..."
         raise ModelError(f"{source}: settings.shape = {shown[:60]}; allowed: a list of "
                          "whole numbers (layer sizes)")
     _check_network(source, shape, "linear")
@@ -134,6 +145,12 @@ def load_original_save(path: str | os.PathLike[str]) -> tuple[MLPPopulation, Car
 
 
 def _check_network(source: str, shape: list[int], hidden: str) -> None:
+    """ModelError unless ``shape`` is a network racer builds: 6 inputs, 2 outputs, at most
+    MAX_LAYERS layers and MAX_VALUES parameters (mlp.too_big), checked before anything is
+    allocated."""
+    if len(shape) > MAX_LAYERS:
+        raise ModelError(f"{source}: a network of {len(shape):,} layers; allowed: at most "
+                         f"{MAX_LAYERS}, input and output included")
     if len(shape) < 2 or shape[0] != 6 or shape[-1] != 2 or min(shape) < 1:
         raise ModelError(f"{source}: network shape {shape}; allowed: 6 inputs, 2 outputs")
     problem = too_big(1, shape, False)
@@ -150,20 +167,27 @@ def _car(source: str, values: dict) -> CarParams:
         raise ModelError(f"{source}: {error}") from None
 
 
-def check_torch_file(path: str | os.PathLike[str]) -> None:
-    """ModelError naming the file unless it is a whole zip archive, the container torch.save
-    writes: a raw pickle, a truncated or damaged file never reaches torch.load."""
+def check_torch_file(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of a TD3 model file, once they are a whole zip archive (the container
+    torch.save writes) of at most TORCH_LIMIT bytes packed and unpacked; else ModelError
+    naming the file: an empty file, a raw pickle, a zip bomb, a truncated or damaged file
+    never reaches torch.load. The sizes come from the zip's directory, before any entry is
+    unpacked."""
     import io
     import zipfile
     import zlib
 
-    raw = read_bytes(path, "a model file", ModelError)
+    raw = read_bytes(path, "a model file", ModelError, TORCH_LIMIT)
     if not raw.startswith(b"PK"):
-        why = (f"a raw Python pickle; {NO_PICKLES}" if raw.startswith(b"\x80")
+        why = ("an empty file, 0 bytes" if not raw
+               else f"a raw Python pickle; {NO_PICKLES}" if raw.startswith(b"\x80")
                else "not a zip archive, the format torch.save writes")
         raise ModelError(f"{path}: not a racer TD3 model ({why})")
     try:
         with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            too_much = zip_sizes(archive, len(raw), TORCH_LIMIT)
+            if too_much is not None:
+                raise ModelError(f"{path}: not a racer TD3 model: {too_much}")
             damaged = archive.testzip()
     except (zipfile.BadZipFile, OSError, EOFError, ValueError, RuntimeError,
             NotImplementedError, zlib.error) as error:
@@ -172,3 +196,4 @@ def check_torch_file(path: str | os.PathLike[str]) -> None:
     if damaged is not None:
         raise ModelError(f"{path}: not a racer TD3 model: truncated or damaged (entry "
                          f"{damaged} fails its checksum)")
+    return raw

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from racer.errors import TrackError
-from racer.files import atomic_write_text, read_text
+from racer.files import JsonError, atomic_write_text, parse_json, read_text
 from racer.track.validate import MAX_GATES, MAX_POINTS
 
 if TYPE_CHECKING:
@@ -80,13 +80,9 @@ def read_json(src: str) -> dict[str, Any]:
 
 def _json_object(src: str, text: str) -> dict[str, Any]:
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise TrackError(
-            f"{src}: not valid JSON: {e.msg} at line {e.lineno} column {e.colno}"
-        ) from None
-    except RecursionError:
-        raise TrackError(f"{src}: not valid JSON: nested too deeply") from None
+        data = parse_json(text)  # an integer too large for a float included
+    except JsonError as e:
+        raise TrackError(f"{src}: not valid JSON: {e}") from None
     if not isinstance(data, dict):
         raise TrackError(f"{src}: expected a JSON object with keys {', '.join(_JSON_KEYS)}")
     return data
