@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from racer.cli.common import PathArgument, brain_argument, load_model, positive, report, seed
+from racer.cli.common import PathArgument, brain_argument, load_model, report, seed
 from racer.errors import RacerError
 
 
@@ -24,7 +24,8 @@ def add_parser(sub) -> None:
                    "a brain that needs no model: pursuit, the scripted driver")
     evaluate.add_argument("--final", action="store_true",
                           help="a run directory's latest model, not its best by validation")
-    evaluate.add_argument("--tracks", type=int, default=30, help="tracks (default 30)")
+    evaluate.add_argument("--tracks", type=int, default=30,
+                          help="tracks (default 30, at most 10,000)")
     evaluate.add_argument("--seed", type=int, default=0, help="first track seed (default 0)")
     evaluate.add_argument("--track", metavar="FILE", action=PathArgument,
                           help="one track JSON or gates CSV instead")
@@ -36,11 +37,13 @@ def run(args: argparse.Namespace) -> int:
     from racer.agents import registry
     from racer.config import Config
     from racer.track import Track
-    from racer.training.evaluate import evaluate, evaluation_tracks
+    from racer.training.evaluate import MAX_EVAL_TRACKS, evaluate, seeded_tracks
 
     if (args.model is None) == (args.brain is None):
         raise RacerError("eval takes a MODEL or --brain pursuit, one of the two")
-    positive(args.tracks, "tracks")
+    if not 1 <= args.tracks <= MAX_EVAL_TRACKS:
+        raise RacerError(f"--tracks {args.tracks}: must be a whole number from 1 to "
+                         f"{MAX_EVAL_TRACKS:,}")
     seed(args.seed)
     if args.track:
         tracks = [Track.from_file(args.track)]
@@ -48,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         if not 0 <= args.seed or args.seed + args.tracks > 2**30:
             raise RacerError("--seed and --tracks: seeds must lie in [0, 2**30), below the "
                              "training seeds")
-        tracks = evaluation_tracks(args.tracks, args.seed)
+        tracks = seeded_tracks(args.tracks, args.seed)  # built as they race, 64 at a time
     if args.model is None:
         brain, model = registry.build(Config(), name=args.brain), None
     else:

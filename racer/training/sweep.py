@@ -23,7 +23,6 @@ import io
 import itertools
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,9 +30,10 @@ from typing import Any
 import numpy as np
 
 from racer import presets
-from racer.config import Config, config_from_dict
+from racer.config import MAX_UNITS, Config, config_from_dict, read_toml
 from racer.errors import ConfigError
-from racer.files import atomic_write_text, read_text
+from racer.files import atomic_write_text
+from racer.training.evaluate import MAX_EVAL_TRACKS
 from racer.training.history import History, moving_average
 from racer.training.train import settled
 
@@ -41,6 +41,12 @@ SWEEP_KEYS = {"base": str, "seeds": list, "eval_tracks": int, "retries": int,
               "milestones": list}
 MAX_SETTINGS = 10_000
 """The most settings (combinations of the grid's values) a sweep may have."""
+MAX_TRIALS = 10_000
+"""The most trials (settings times seeds) a sweep may have."""
+MAX_RETRIES = 10
+"""The most times a failing trial runs again (sweep.retries; default 1)."""
+MAX_MILESTONES = 100
+"""The most milestones a sweep may list (each is a column of summary.csv)."""
 SUMMARY_COLUMNS = ("setting", "params", "seed", "best", "final_ma10", "eval_mean",
                    "eval_median", "lap_share", "crash_share", "last_mean", "last_crash_share",
                    "best_val", "best_at", "transitions", "wall_s", "cpu_s")
@@ -97,12 +103,7 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
     ill-typed grid values and a base that does not load all raise ConfigError naming the
     file and the key, before any trial starts (every trial's config is built here once)."""
     source = str(path)
-    try:
-        data = tomllib.loads(read_text(path, "a sweep spec", ConfigError))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{source}: not valid TOML ({error})") from None
-    except RecursionError:
-        raise ConfigError(f"{source}: not valid TOML (nested too deeply)") from None
+    data = read_toml(path, "a sweep spec")
     unknown = sorted(set(data) - {"sweep", "grid"})
     if unknown:
         raise ConfigError(f"{source}: unknown table [{unknown[0]}]; allowed: [sweep], [grid]")
@@ -118,20 +119,30 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
         if key not in sweep:
             raise ConfigError(f"{source}: sweep.{key} is missing")
     seeds = sweep["seeds"]
+    if len(seeds) > MAX_TRIALS:
+        raise ConfigError(f"{source}: sweep.seeds holds {len(seeds):,} seeds; allowed: at "
+                          f"most {MAX_TRIALS:,}")
     if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**31
                             for s in seeds) or len(set(seeds)) != len(seeds):
-        raise ConfigError(f"{source}: sweep.seeds = {seeds!r}; allowed: a list of distinct "
-                          "whole numbers in [0, 2**31)")
+        raise ConfigError(f"{source}: sweep.seeds = {_shown(seeds)}; allowed: a list of "
+                          "distinct whole numbers in [0, 2**31)")
     milestones = sweep.get("milestones", [])
-    if not all(isinstance(m, int) and not isinstance(m, bool) and m >= 1 for m in milestones):
-        raise ConfigError(f"{source}: sweep.milestones = {milestones!r}; allowed: a list of "
-                          "whole numbers >= 1")
-    for key, low in (("eval_tracks", 1), ("retries", 0)):
-        if sweep.get(key, low) < low:
-            raise ConfigError(f"{source}: sweep.{key} = {sweep[key]}; allowed: a whole "
-                              f"number >= {low}")
+    if len(milestones) > MAX_MILESTONES or not all(
+            isinstance(m, int) and not isinstance(m, bool) and 1 <= m <= MAX_UNITS
+            for m in milestones):
+        raise ConfigError(f"{source}: sweep.milestones = {_shown(milestones)}; allowed: a "
+                          f"list of at most {MAX_MILESTONES} whole numbers from 1 to "
+                          f"{MAX_UNITS:,}")
+    for key, low, high in (("eval_tracks", 1, MAX_EVAL_TRACKS), ("retries", 0, MAX_RETRIES)):
+        if not low <= sweep.get(key, low) <= high:
+            raise ConfigError(f"{source}: sweep.{key} = {_shown(sweep[key])}; allowed: a "
+                              f"whole number from {low} to {high:,}")
     base = _base(Path(path), sweep["base"], source)
     settings = _settings(grid, source)
+    if len(settings) * len(seeds) > MAX_TRIALS:
+        raise ConfigError(f"{source}: {len(settings):,} settings times {len(seeds):,} seeds "
+                          f"make {len(settings) * len(seeds):,} trials; allowed: at most "
+                          f"{MAX_TRIALS:,}")
     spec = Spec(source, base, tuple(seeds), sweep.get("eval_tracks", 30),
                 sweep.get("retries", 1), settings, tuple(milestones))
     for setting in range(len(settings)):
@@ -145,15 +156,15 @@ def _base(spec: Path, base: str, source: str) -> dict:
     candidates = [Path(base)] if Path(base).is_absolute() else [spec.parent / base, Path(base)]
     path = next((p for p in candidates if p.is_file()), None)
     path = path or presets.resolve(base, f"{source}: sweep.base =")
-    text = read_text(path, "a config file", ConfigError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: not valid TOML ({error})") from None
-    except RecursionError:
-        raise ConfigError(f"{path}: not valid TOML (nested too deeply)") from None
+    data = read_toml(path, "a config file")
     config_from_dict(data, str(path))  # its own faults name its own file
     return data
+
+
+def _shown(value: object) -> str:
+    """A spec's value for a one-line message: its repr, cut at 60 characters."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:56] + " ..."
 
 
 def _settings(grid: dict, source: str) -> tuple[dict[str, Any], ...]:
