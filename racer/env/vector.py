@@ -17,6 +17,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from racer.car.params import CarParams
+from racer.config import MAX_CARS
 from racer.env import batch
 from racer.env.batch import CentreLines, batched, car_infos, new_rows, step_infos
 from racer.env.race import (
@@ -41,6 +42,11 @@ AUTORESET_MODES = {**{mode.value: mode for mode in AutoresetMode},
                    **{mode.name.lower(): mode for mode in AutoresetMode}}
 """What autoreset_mode takes: an AutoresetMode, its value (SyncVectorEnv's "NextStep") or its
 name in lower case ("next_step")."""
+MAX_ENVS = MAX_CARS
+"""The most sub-envs (num_envs) one RaceVectorEnv holds, as many cars as a multi-car env
+drives: 10,000 took 2.2 GB and 18 s to reset and step once on a busy core; 100,000 took
+over 12 GB before their first reset ended (and end in numba's SystemError where memory
+allows)."""
 _MODES = {AutoresetMode.NEXT_STEP: batch.NEXT_STEP, AutoresetMode.SAME_STEP: batch.SAME_STEP,
           AutoresetMode.DISABLED: batch.DISABLED}
 
@@ -92,6 +98,9 @@ class RaceVectorEnv(VectorEnv):
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  max_episode_steps: int | None = None) -> None:
         self.num_envs = whole(num_envs, "num_envs", 1)
+        if self.num_envs > MAX_ENVS:  # before anything is built
+            raise EnvArgumentError(f"num_envs = {self.num_envs:,}; allowed: a whole number "
+                                   f"from 1 to {MAX_ENVS:,}")
         tracks, fixed, params = check_arguments(
             reward, track, max_ticks, render_mode, self.metadata["render_modes"], car,
             crash_penalty, num_tracks, start_track)
