@@ -34,9 +34,9 @@ from racer.agents.learner import TD3, Group, drive, mlp
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
 from racer.car.params import OBS_SIZE, CarParams, car_table
-from racer.config import TD3Config
+from racer.config import TD3_HIDDEN_ALLOWED, TD3Config, td3_hidden_ok
 from racer.errors import ConfigError, RacerError
-from racer.files import atomic_write, read_bytes, read_npz, short_reason
+from racer.files import atomic_write, read_npz, short_reason
 from racer.reward import Reward
 
 FORMAT = "racer-td3"
@@ -305,8 +305,7 @@ def load_payload(path: str | os.PathLike[str]) -> dict:
     """A model.pt of ours, loaded without pickle and without torch's warnings: checked to be
     a whole archive first; RacerError naming the file otherwise."""
     source = str(path)
-    check_torch_file(path)
-    raw = read_bytes(path, "a model file")
+    raw = check_torch_file(path)  # the bytes checked are the bytes loaded
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -324,10 +323,9 @@ def load_actor(path: str | os.PathLike[str]) -> tuple[nn.Module, CarParams]:
     bounded as td3.actor_hidden is, its weights finite."""
     payload = load_payload(path)
     hidden = payload.get("actor_hidden")
-    if (not isinstance(hidden, list) or not 1 <= len(hidden) <= 8
-            or not all(type(h) is int and 1 <= h <= 4096 for h in hidden)):
-        raise RacerError(f"{path}: actor_hidden = {str(hidden)[:60]}; allowed: a list of 1 "
-                         "to 8 layer sizes from 1 to 4096")
+    if not isinstance(hidden, list) or not td3_hidden_ok(hidden):
+        raise RacerError(f"{path}: actor_hidden = {str(hidden)[:60]}; allowed: "
+                         f"{TD3_HIDDEN_ALLOWED}")
     try:
         actor = mlp([OBS_SIZE, *hidden, 2], nn.Tanh)
         actor.load_state_dict(payload["actor"])
