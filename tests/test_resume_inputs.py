@@ -4,7 +4,10 @@ directory byte-identical afterwards; a resumed run keeps its own copy of its tra
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+import math
 import os
 import shutil
 import warnings
@@ -13,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from racer.cli import main
 from racer.track import generate_track
@@ -166,3 +171,156 @@ def test_a_resumed_run_keeps_its_own_copy_of_the_track(tmp_path, capsys, monkeyp
     resumed = _resumed(run, settled(load_config(config.name), config.name))
     assert resumed is not None
     resumed.run_dir.close()
+
+
+# ----------------------------------------------- a state.npz damaged array by array
+
+DAMAGES = ("shape", "dtype", "sign", "nan", "huge")
+"""What a damage does to one saved array (or one entry of TD3's learner checkpoint): another
+shape, another type, a negative value where none can be, NaN, a value past the type's."""
+NON_NEGATIVE = {"index", "memory_position", "memory_size", "memory_capacity",
+                "memory_sample_calls", "memory_priorities", "memory_max_priority",
+                "memory_dones", "v"}
+"""Arrays (and learner entries, by their last name) that can never be negative."""
+EA_RUN = "[evolution]\npopulation = 4\ntracks_per_generation = 1\n\n" \
+         "[run]\nbrain = \"ea\"\ngenerations = 2\nmax_ticks = 60\nvalidate_every = 0\n"
+TD3_RUN = TINY.format(track="") + "cars = 2\nprioritized = true\nsave_memory = true\n"
+DAMAGE = settings(max_examples=int(os.environ.get("RACER_FUZZ_EXAMPLES", "30")),
+                  deadline=None, database=None,
+                  suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                         HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> dict[str, Path]:
+    """A finished EA run and a finished TD3 run of two cars with its prioritized memory."""
+    folder = tmp_path_factory.mktemp("runs")
+    made = {}
+    for brain, text in (("ea", EA_RUN), ("td3", TD3_RUN)):
+        (folder / f"{brain}.toml").write_text(text)
+        assert train("--config", folder / f"{brain}.toml", "--out", folder / brain) == 0
+        made[brain] = folder / brain
+    return made
+
+
+def damaged(value, how: str, name: str, where: int):
+    """value (a numpy array, a torch tensor or a Python number or text from a checkpoint)
+    damaged as ``how`` says at element ``where`` (modulo its size), or None when that
+    damage leaves nothing wrong with it (a negative weight, say)."""
+    if isinstance(value, torch.Tensor):
+        damage = damaged(value.numpy(), how, name, where)
+        if isinstance(damage, np.ndarray) and damage.dtype.kind == "U":  # no str tensors
+            damage = value.numpy().astype(np.int64 if value.is_floating_point()
+                                          else np.float64)
+        return None if damage is None else torch.from_numpy(np.ascontiguousarray(damage))
+    if not isinstance(value, np.ndarray):  # a checkpoint's count, number or text
+        if how == "shape":
+            return [value, value]
+        if how == "dtype":
+            return str(value) if isinstance(value, int | float) else 3
+        if how == "sign":
+            return -abs(value) - 1 if name in NON_NEGATIVE or isinstance(value, int | float) \
+                else None
+        if how == "nan":
+            return math.nan
+        return 2**62 if isinstance(value, int) else math.inf if isinstance(value, float) \
+            else "9" * 5000
+    array, kind = np.array(value), value.dtype.kind
+    if how == "shape":
+        return array[None] if array.ndim == 0 or where % 2 else array[:-1]
+    if how == "dtype":
+        others = [t for t in ("float64", "int64", "bool", "complex128", "U8")
+                  if np.dtype(t).kind not in ({"i": "iu", "u": "iu"}.get(kind, kind))]
+        if value.dtype == np.uint8:  # bytes: uint8 or nothing
+            others = ["int64", "float64", "U8"]
+        if kind == "U":
+            return np.ones(array.shape, others[where % len(others)])
+        return array.astype(others[where % len(others)])
+    flat = array.reshape(-1)
+    if how == "sign":
+        if name not in NON_NEGATIVE or kind not in "iuf" or kind == "u":
+            return None
+        flat = flat.astype(np.int64 if kind == "i" else array.dtype)
+        flat[where % max(flat.size, 1)] = -abs(flat[where % flat.size]) - 1
+        return flat.reshape(array.shape)
+    if how == "nan":
+        if kind == "U":
+            return np.full(array.shape, np.nan)
+        flat = flat.astype(np.float64) if kind != "f" else flat
+        flat[where % flat.size] = np.nan
+        return flat.reshape(array.shape)
+    if kind == "U":
+        return np.array("x" * 100_000)
+    flat = flat.astype(np.int64 if kind in "iub" else np.float64)
+    flat[where % flat.size] = 2**62 if kind in "iub" else np.inf
+    return flat.reshape(array.shape)
+
+
+def refused_in_one_line(run: Path, arrays: dict, tmp: Path, *needles: str) -> None:
+    """state.npz of run replaced by arrays, in a copy: a resume is exit 2, one line naming
+    state.npz and needles, every file as it was."""
+    copy = tmp / "run"
+    shutil.rmtree(copy, ignore_errors=True)
+    shutil.copytree(run, copy)
+    np.savez(copy / "state.npz", **arrays)
+    before = files(copy)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = train("--resume", copy, "--generations" if "genomes" in arrays
+                     else "--episodes", 4)
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "Traceback" not in lines[0], lines
+    assert f"{copy / 'state.npz'}: " in lines[0], lines[0]
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+    assert files(copy) == before  # byte for byte, no lock left
+
+
+def state_of(run: Path) -> dict[str, np.ndarray]:
+    with np.load(run / "state.npz") as data:
+        return {k: data[k] for k in data.files}
+
+
+@pytest.mark.parametrize("brain", ["ea", "td3"])
+@DAMAGE
+@given(data=st.data())
+def test_a_state_with_any_array_damaged_is_refused_naming_it(runs, tmp_path, brain, data):
+    state = state_of(runs[brain])
+    key = data.draw(st.sampled_from(sorted(state)), "key")
+    how = data.draw(st.sampled_from(DAMAGES), "how")
+    value = damaged(state[key], how, key, data.draw(st.integers(0, 2**20), "where"))
+    assume(value is not None)
+    state[key] = value
+    refused_in_one_line(runs[brain], state, tmp_path, key)
+
+
+def checkpoint_entries(payload: dict, path: tuple = ()) -> list[tuple]:
+    """The paths of every entry of TD3's learner checkpoint (nested tables walked)."""
+    found = []
+    for name, value in payload.items():
+        if isinstance(value, dict):
+            found += checkpoint_entries(value, path + (name,))
+        else:
+            found.append(path + (name,))
+    return found
+
+
+@DAMAGE
+@given(data=st.data())
+def test_a_td3_checkpoint_with_any_entry_damaged_is_refused_naming_it(runs, tmp_path, data):
+    """The learner's checkpoint inside state.npz (torch.save's bytes): weights, optimizer
+    moments, counters, random states, the noise's processes."""
+    state = state_of(runs["td3"])
+    payload = torch.load(io.BytesIO(state["learner"].tobytes()), weights_only=True)
+    path = data.draw(st.sampled_from(checkpoint_entries(payload)), "entry")
+    how = data.draw(st.sampled_from(DAMAGES), "how")
+    table = payload
+    for name in path[:-1]:
+        table = table[name]
+    value = damaged(table[path[-1]], how, path[-1], data.draw(st.integers(0, 2**20), "where"))
+    assume(value is not None)
+    table[path[-1]] = value
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    state["learner"] = np.frombuffer(buffer.getvalue(), dtype=np.uint8)
+    refused_in_one_line(runs["td3"], state, tmp_path, f"learner.{'.'.join(path)}")

@@ -311,14 +311,15 @@ def test_bad_out_paths_are_one_line_naming_the_path_and_the_reason(tmp_path, tin
     cases = [(["--out", str(tmp_path / "file" / "run")], str(tmp_path / "file" / "run"),
               errno.ENOTDIR),
              (["--out", str(tmp_path / ("x" * 300))], "x" * 300, errno.ENAMETOOLONG),
-             (["--out", ""], "''", errno.ENOENT),
-             (["--resume", ""], "''", errno.ENOENT)]
+             (["--out", ""], "--out ''", None),
+             (["--resume", ""], "--resume ''", None)]
     for args, path, code in cases:
         done = racer("train", "--config", tiny["ea"], *args) if "--out" in args else \
             racer("train", *args)
         assert done.returncode == 2, done.stderr
         message = one_line(done.stderr)
-        assert path in message and os.strerror(code) in message
+        reason = "an empty path" if code is None else os.strerror(code)
+        assert path in message and reason in message, message
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ea.toml", "file", "td3.toml"]
 
 

@@ -104,3 +104,146 @@ def finished(work: Iterator[None]):
             next(work)
         except StopIteration as done:
             return done.value
+
+
+# ------------------------------------------------------- checked reads of a saved state
+
+MAX_COUNT = 2**53
+"""The most a count of a saved state may be (generation, episode, transitions, updates):
+past it (2**53 transitions are 285 years at a million a second) it is damage, not a run's."""
+
+
+class Missing:
+    """A key a saved state lacks (``state.get(key, MISSING)``), named as missing."""
+
+    def __repr__(self) -> str:
+        return "missing"
+
+
+MISSING = Missing()
+
+
+def shown(value) -> str:
+    """A saved value as a message shows it: a number or a word itself, an array by its shape
+    and type."""
+    if isinstance(value, Missing):
+        return "missing"
+    if hasattr(value, "detach"):  # a torch tensor: as its numpy twin where it has one
+        value = np.asarray(value.detach().cpu()) if _has_numpy(value) else value
+    if isinstance(value, np.ndarray):
+        if value.shape == () and value.dtype.kind in "biufU":
+            return repr(value.item())[:40]
+        return f"an array of shape {value.shape}, {value.dtype}"
+    return repr(value)[:40]
+
+
+def _has_numpy(tensor) -> bool:
+    try:
+        tensor.detach().cpu().numpy()
+    except (TypeError, RuntimeError):
+        return False
+    return True
+
+
+def saved_count(value, name: str, high: int = MAX_COUNT, low: int = 0) -> int:
+    """A count or an index of a saved state, as an int: a whole number (a Python int or a
+    0-d integer array, never a bool, a float or an array of several) in [low, high);
+    ValueError naming it and what is allowed otherwise."""
+    allowed = (f"a whole number in [{low}, 2**53)" if high == MAX_COUNT
+               else f"a whole number from {low:,} to {high - 1:,}")
+    number = value
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iu":
+        number = value.item()
+    if type(number) is not int or not low <= number < high:
+        raise ValueError(f"{name} = {shown(value)}; allowed: {allowed}")
+    return number
+
+
+def saved_number(value, name: str, low: float = -np.inf, high: float = np.inf,
+                 below: bool = False) -> float:
+    """A floating-point number of a saved state as a float: a Python float or a 0-d float
+    array, finite, in [low, high] ([low, high) with ``below``)."""
+    number = value
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind == "f":
+        number = value.item()
+    inside = (type(number) is float and np.isfinite(number) and low <= number
+              and (number < high if below else number <= high))
+    if not inside:
+        allowed = (f">= {low:g}" if high == np.inf
+                   else f"in [{low:g}, {high:g}" + (")" if below else "]"))
+        raise ValueError(f"{name} = {shown(value)}; allowed: a finite number {allowed}")
+    return float(number)
+
+
+def saved_floats(value, name: str, shape: tuple[int, ...], dtype=np.float32,
+                 low: float = -np.inf, high: float = np.inf) -> np.ndarray:
+    """An array of a saved state as ``dtype``: floating-point numbers (a numpy array or a
+    torch tensor) of ``shape``, every one finite as ``dtype`` and in [low, high];
+    ValueError naming it and what is wrong otherwise."""
+    if hasattr(value, "detach") and _has_numpy(value):
+        value = np.asarray(value.detach().cpu())
+    if not isinstance(value, np.ndarray) or value.dtype.kind != "f":
+        raise ValueError(f"{name} = {shown(value)}; allowed: an array of floating-point "
+                         f"numbers of shape {shape}")
+    if value.shape != tuple(shape):
+        raise ValueError(f"{name} has shape {value.shape}; allowed: shape {tuple(shape)}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        array = value.astype(dtype)
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} holds NaN or infinity (or numbers past {np.dtype(dtype)}'s "
+                         "range); allowed: finite numbers")
+    if array.size and (array.min() < low or array.max() > high):
+        raise ValueError(f"{name} holds {array.min():g} to {array.max():g}; allowed: numbers "
+                         f"in [{low:g}, {high:g}]")
+    return array
+
+
+def saved_bytes(value, name: str) -> bytes:
+    """The bytes a saved state keeps as a 1-d uint8 array (torch.save's, a JSON text)."""
+    if (not isinstance(value, np.ndarray) or value.dtype != np.uint8 or value.ndim != 1):
+        raise ValueError(f"{name} = {shown(value)}; allowed: bytes (a 1-d uint8 array)")
+    return value.tobytes()
+
+
+def saved_text(value, name: str) -> str:
+    """A text of a saved state: a str or a 0-d str array."""
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind == "U":
+        value = value.item()
+    if not isinstance(value, str):
+        raise ValueError(f"{name} = {shown(value)}; allowed: a text")
+    return value
+
+
+def restore_random_state(rng: np.random.Generator, saved, name: str) -> None:
+    """Set ``rng`` to a saved state of its bit generator: a JSON text (a str, or bytes as
+    a 1-d uint8 array) of the state dict numpy gives, its keys and types the same as the
+    generator's own and its whole numbers not negative; ValueError naming it otherwise."""
+    import json
+
+    kind = type(rng.bit_generator).__name__
+    wrong = ValueError(f"{name}: not a random state of numpy's {kind} (damaged)")
+    try:
+        text = (saved if isinstance(saved, str)
+                else saved_bytes(saved, name).decode("utf-8"))
+        state = json.loads(text)
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        raise wrong from None
+    if not _like(state, rng.bit_generator.state):
+        raise wrong
+    try:
+        rng.bit_generator.state = state
+    except (ValueError, TypeError, KeyError, OverflowError):
+        raise wrong from None
+
+
+def _like(value, template) -> bool:
+    """Whether value has template's structure: the same keys, ints (not negative) where it
+    has ints, the same texts where it has texts."""
+    if isinstance(template, dict):
+        return (isinstance(value, dict) and value.keys() == template.keys()
+                and all(_like(value[k], template[k]) for k in template))
+    if isinstance(template, bool) or isinstance(template, str):
+        return value == template and type(value) is type(template)
+    if isinstance(template, int):
+        return type(value) is int and value >= 0
+    return False

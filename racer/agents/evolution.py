@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from racer.agents.base import Brain
+from racer.agents.base import MISSING, Brain, saved_count, saved_floats
 from racer.agents.mlp import MLPPopulation, genome_size
 from racer.agents.models import NETWORK_FILE, save_network
 from racer.agents.network import NetworkBrain
@@ -148,14 +148,16 @@ class Evolution(Brain):
 
     def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
         """The population and generation of a saved state (the model file is not needed)."""
-        genomes = state.get("genomes")
-        if genomes is None or genomes.shape != (self.config.population,
-                                                 genome_size(self.config.shape,
-                                                             self.config.biases)):
-            raise ValueError("the saved population does not fit the run's configuration")
+        shape = (self.config.population, genome_size(self.config.shape, self.config.biases))
+        genomes = state.get("genomes", MISSING)
+        if isinstance(genomes, np.ndarray) and genomes.shape != shape:
+            raise ValueError(f"genomes has shape {genomes.shape}: the saved population does "
+                             f"not fit the run's configuration; allowed: shape {shape}")
+        genomes = saved_floats(genomes, "genomes", shape, np.float64)
+        generation = saved_count(state.get("index", MISSING), "index")
         self.population = MLPPopulation(genomes, self.config.shape, self.config.biases,
                                         self.config.hidden)
-        self.generation = int(state["index"])
+        self.generation = generation
         self.parents = np.zeros((self.n_cars, 0), dtype=np.int64)  # not saved: unknown
         self.kept[:] = False
         self.parent_fitness = np.zeros(0)

@@ -27,6 +27,14 @@ import torch
 from torch import nn
 
 from racer.agents.backprop import Adam, Group
+from racer.agents.base import (
+    MISSING,
+    restore_random_state,
+    saved_count,
+    saved_floats,
+    saved_text,
+    shown,
+)
 from racer.agents.replay import PrioritizedReplayBuffer, ReplayBuffer
 from racer.car.params import OBS_SIZE
 from racer.config import TD3Config
@@ -161,25 +169,34 @@ class TD3:
             "critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
         }
 
-    def load_state_dict(self, state: dict) -> None:
-        """KeyError for a missing part, ValueError for one of the wrong shape."""
+    def load_state_dict(self, state: dict, source: str = "") -> None:
+        """KeyError for a missing part; ValueError, naming ``source`` + the key, for one of
+        the wrong shape or type, a weight that is not finite, a count that is not a whole
+        number >= 0."""
         for name in ("actor", "actor_target"):
-            load_actor_state(getattr(self, name), state[name])
+            load_actor_state(getattr(self, name), _table(state, name, source),
+                             f"{source}{name}.")
         for name in ("critics", "critics_target"):
-            load_critics_state(getattr(self, name), state[name])
+            load_critics_state(getattr(self, name), _table(state, name, source),
+                               f"{source}{name}.")
         for name in ("actor_adam", "critic_adam"):
-            saved = state[name]
-            getattr(self, name).load_state_dict({"steps": int(saved["steps"]),
-                                                 "m": saved["m"].numpy(),
-                                                 "v": saved["v"].numpy()})
-        self.critic_updates = int(state["critic_updates"])
-        self.actor_updates = int(state["actor_updates"])
+            saved, adam, where = _table(state, name, source), getattr(self, name), source + name
+            adam.load_state_dict({
+                "steps": saved_count(saved.get("steps", MISSING), f"{where}.steps"),
+                "m": saved_floats(saved.get("m", MISSING), f"{where}.m", adam.m.shape),
+                "v": saved_floats(saved.get("v", MISSING), f"{where}.v", adam.v.shape, low=0.0),
+            })
+        self.critic_updates = saved_count(state.get("critic_updates", MISSING),
+                                          f"{source}critic_updates")
+        self.actor_updates = saved_count(state.get("actor_updates", MISSING),
+                                         f"{source}actor_updates")
 
     def random_state(self) -> str:
         return json.dumps(self.rng.bit_generator.state)
 
-    def load_random_state(self, state: str) -> None:
-        self.rng.bit_generator.state = json.loads(state)
+    def load_random_state(self, state: str, name: str = "learner_rng") -> None:
+        """ValueError naming ``name`` for anything but a state of this generator."""
+        restore_random_state(self.rng, saved_text(state, name), name)
 
 
 def drive(actor: Group, obs: np.ndarray) -> np.ndarray:
@@ -221,27 +238,44 @@ def critics_state(group: Group) -> dict[str, torch.Tensor]:
     return state
 
 
+def _table(state: dict, name: str, source: str) -> dict:
+    """state[name], which must be a dict (of tensors and counts)."""
+    value = state.get(name, MISSING)
+    if not isinstance(value, dict):
+        raise ValueError(f"{source}{name} = {shown(value)}; allowed: a table of tensors")
+    return value
+
+
+def _tensor(value, name: str, ndim: int) -> torch.Tensor:
+    if not isinstance(value, torch.Tensor) or value.ndim != ndim:
+        raise ValueError(f"{name} = {shown(value)}; allowed: a tensor of {ndim} dimensions")
+    return value
+
+
 def _assign(target: np.ndarray, value: torch.Tensor, name: str) -> None:
-    value = value.detach().numpy()
-    if value.shape != target.shape:
-        raise ValueError(f"{name} of shape {tuple(value.shape)}, expected {target.shape}")
-    target[:] = value
+    """Copy a saved tensor into target: of its shape, floating-point and finite."""
+    target[:] = saved_floats(value, name, target.shape, target.dtype)
 
 
-def load_actor_state(group: Group, state: dict) -> None:
+def load_actor_state(group: Group, state: dict, source: str = "") -> None:
+    """The actor's weights from nn.Sequential's state_dict (KeyError, ValueError)."""
     for i, (w, b) in enumerate(group.nets[0].layers):
-        _assign(w, state[f"{2 * i}.weight"].T, f"{2 * i}.weight")
-        _assign(b, state[f"{2 * i}.bias"], f"{2 * i}.bias")
+        name = f"{source}{2 * i}.weight"  # torch's layout: (out, in)
+        w[:] = saved_floats(state[f"{2 * i}.weight"], name, w.T.shape, w.dtype).T
+        _assign(b, state[f"{2 * i}.bias"], f"{source}{2 * i}.bias")
 
 
-def load_critics_state(group: Group, state: dict) -> None:
+def load_critics_state(group: Group, state: dict, source: str = "") -> None:
     for i in range(len(group.sizes) - 1):
-        weights, biases = state[f"weights.{i}"], state[f"biases.{i}"]
-        if len(weights) != group.k or len(biases) != group.k:
-            raise ValueError(f"{len(weights)} critics, expected {group.k}")
+        weights = _tensor(state[f"weights.{i}"], f"{source}weights.{i}", 3)
+        biases = _tensor(state[f"biases.{i}"], f"{source}biases.{i}", 3)
+        for name, value in ((f"weights.{i}", weights), (f"biases.{i}", biases)):
+            if len(value) != group.k or (name[0] == "b" and value.shape[1] != 1):
+                raise ValueError(f"{source}{name} has shape {tuple(value.shape)}: "
+                                 f"{len(value)} critics, expected {group.k}")
         for k, net in enumerate(group.nets):
-            _assign(net.layers[i][0], weights[k], f"weights.{i}")
-            _assign(net.layers[i][1], biases[k, 0], f"biases.{i}")
+            _assign(net.layers[i][0], weights[k], f"{source}weights.{i}")
+            _assign(net.layers[i][1], biases[k, 0], f"{source}biases.{i}")
 
 
 def _adam_state(adam: Adam) -> dict:

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from racer.agents.base import MISSING, saved_floats
+
 
 class OUNoise:
     """x <- x + theta (mu - x) dt + sigma sqrt(dt) N(0, 1), per car and action dimension.
@@ -32,11 +34,10 @@ class OUNoise:
         """The processes' current values x (N, size)."""
         return {"x": self.x.copy()}
 
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        x = np.asarray(state["x"], dtype=self.x.dtype)
-        if x.shape != self.x.shape:
-            raise ValueError(f"saved noise has shape {x.shape}, this one {self.x.shape}")
-        self.x[:] = x
+    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "") -> None:
+        """ValueError naming ``source`` + x for values not of x's shape, or not finite."""
+        self.x[:] = saved_floats(state.get("x", MISSING), f"{source}x", self.x.shape,
+                                 self.x.dtype)
 
 
 class GaussianNoise:
@@ -58,5 +59,5 @@ class GaussianNoise:
         """Nothing: every draw is fresh."""
         return {}
 
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "") -> None:
         pass

@@ -217,8 +217,8 @@ def resume(config: Config, state: dict, run_dir: Path) -> Brain:
     brain = found.build(config, config.run.seed, Inputs())
     try:
         brain.load_state(state, run_dir / found.model_file if found.model_file else None)
-    except ValueError as error:
-        raise RacerError(f"{run_dir}: {error}") from None
+    except ValueError as error:  # it names the array of state.npz and what is wrong
+        raise RacerError(f"{run_dir / 'state.npz'}: {error}") from None
     return brain
 
 

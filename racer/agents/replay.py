@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from racer.agents.base import MISSING, restore_random_state, saved_count, saved_floats, saved_number
 from racer.agents.sumtree import SumTree
 
 
@@ -42,11 +43,6 @@ class Batch:
 def _rng_to_array(rng: np.random.Generator) -> np.ndarray:
     """The generator's state as JSON bytes in a uint8 array: saves without pickle."""
     return np.frombuffer(json.dumps(rng.bit_generator.state).encode(), dtype=np.uint8).copy()
-
-
-def _rng_from_array(rng: np.random.Generator, data: np.ndarray) -> None:
-    """Restore a state written by `_rng_to_array` into `rng` (same bit generator kind)."""
-    rng.bit_generator.state = json.loads(np.asarray(data, dtype=np.uint8).tobytes().decode())
 
 
 def _aligned_zeros(rows: int, width: int) -> np.ndarray:
@@ -187,21 +183,35 @@ class ReplayBuffer:
                 "capacity": np.array(self.capacity, dtype=np.int64),
                 "rng": _rng_to_array(self.rng)}
 
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore from `state_dict()`. The capacity and sizes must match this buffer's."""
-        capacity = int(state["capacity"])
+    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "") -> None:
+        """Restore from `state_dict()`. ValueError, naming ``source`` + the key, unless every
+        array is as `state_dict` writes it: the capacity this buffer's, size and position
+        whole numbers in range (position = size until the ring is full), the rows `size`
+        finite float rows of the fields' widths (dones 0 or 1), the generator's state."""
+        def key(name: str) -> str:
+            return source + name
+
+        capacity = saved_count(state.get("capacity", MISSING), key("capacity"))
         if capacity != self.capacity:
             raise ValueError(f"saved replay has capacity {capacity}, this one {self.capacity}")
-        n = int(state["size"])
-        rows = self._check_rows(state["obs"], state["actions"], state["rewards"],
-                                state["next_obs"], state["dones"])
-        if len(rows[2]) != n or not 0 <= int(state["position"]) < capacity:
-            raise ValueError("saved replay is inconsistent: size or position out of range")
-        for target, source in zip(self._arrays(), rows, strict=True):
-            target[:n] = source
+        n = saved_count(state.get("size", MISSING), key("size"), capacity + 1)
+        position = saved_count(state.get("position", MISSING), key("position"), capacity)
+        if n < capacity and position != n:
+            raise ValueError(f"{key('position')} = {position} with {key('size')} = {n}; "
+                             f"allowed: {n}, the next row (the ring is not full yet)")
+        o, a = self.obs_size, self.action_size
+        shapes = {"obs": (n, o), "actions": (n, a), "rewards": (n,), "next_obs": (n, o),
+                  "dones": (n,)}
+        rows = [saved_floats(state.get(name, MISSING), key(name), shape)
+                for name, shape in shapes.items()]
+        if n and not np.isin(rows[4], (0.0, 1.0)).all():
+            raise ValueError(f"{key('dones')} holds values other than 0 and 1; allowed: 1.0 "
+                             "for a crash, else 0.0")
+        restore_random_state(self.rng, state.get("rng", MISSING), key("rng"))
+        for target, source_rows in zip(self._arrays(), rows, strict=True):
+            target[:n] = source_rows
         self._size = n
-        self.position = int(state["position"])
-        _rng_from_array(self.rng, state["rng"])
+        self.position = position
 
 
 class PrioritizedReplayBuffer(ReplayBuffer):
@@ -298,13 +308,18 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         state["sample_calls"] = np.array(self.sample_calls, dtype=np.int64)
         return state
 
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore from `state_dict()`, priorities and beta schedule included."""
-        priorities = np.asarray(state["priorities"], dtype=np.float64)
-        if priorities.shape != (int(state["size"]),):
-            raise ValueError("saved replay is inconsistent: priorities do not match its size")
-        super().load_state_dict(state)
+    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "") -> None:
+        """Restore from `state_dict()`, priorities and beta schedule included: ValueError
+        as the uniform buffer's, and for priorities that are not one finite number >= 0 a
+        row, at most `max_priority` (itself finite and >= 1, where it starts)."""
+        size = saved_count(state.get("size", MISSING), source + "size", self.capacity + 1)
+        max_priority = saved_number(state.get("max_priority", MISSING), source + "max_priority",
+                                    1.0)
+        priorities = saved_floats(state.get("priorities", MISSING), source + "priorities",
+                                  (size,), np.float64, 0.0, max_priority)
+        sample_calls = saved_count(state.get("sample_calls", MISSING), source + "sample_calls")
+        super().load_state_dict(state, source)
         self.tree.tree[:] = 0.0
         self.tree.set(np.arange(self._size), priorities)
-        self.max_priority = float(state["max_priority"])
-        self.sample_calls = int(state["sample_calls"])
+        self.max_priority = max_priority
+        self.sample_calls = sample_calls

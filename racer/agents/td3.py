@@ -29,7 +29,17 @@ import numpy as np
 import torch
 from torch import nn
 
-from racer.agents.base import Brain, finished
+from racer.agents.base import (
+    MISSING,
+    Brain,
+    finished,
+    restore_random_state,
+    saved_bytes,
+    saved_count,
+    saved_number,
+    saved_text,
+    shown,
+)
 from racer.agents.learner import TD3, Group, drive, mlp
 from racer.agents.models import TORCH_FILE, check_torch_file
 from racer.agents.noise import GaussianNoise, OUNoise
@@ -216,31 +226,49 @@ class TD3Brain(Brain):
 
     def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
         """Continue a run from its checkpoint, state() (the model file is not read: it may
-        be an episode ahead). ValueError for a damaged or inconsistent one."""
+        be an episode ahead). ValueError for a damaged or inconsistent one, naming the
+        array (or the learner's entry) and what is wrong."""
+        index = saved_count(state.get("index", MISSING), "index")
         if LEARNER not in state:
-            self._load_old_state(int(state["index"]), model)
+            self._load_old_state(index, model)
             return
+        payload = _from_bytes(saved_bytes(state[LEARNER], LEARNER))
+        memory = {k[len(MEMORY):]: v for k, v in state.items() if k.startswith(MEMORY)}
         try:
-            self._load_checkpoint(int(state["index"]), _from_bytes(state[LEARNER]))
-            memory = {k[len(MEMORY):]: v for k, v in state.items() if k.startswith(MEMORY)}
+            self._load_checkpoint(index, payload)
             if memory:
-                self.learner.memory.load_state_dict(memory)
-        except (KeyError, RuntimeError, TypeError) as error:
+                self.learner.memory.load_state_dict(memory, MEMORY)
+        except KeyError as error:
+            raise ValueError(f"a damaged saved state (no {error.args[0]!r})") from None
+        except (RuntimeError, TypeError, AttributeError, IndexError, OverflowError) as error:
             raise ValueError(f"a damaged saved state ({short_reason(error, 100)})") from None
 
     def _load_checkpoint(self, index: int, payload: dict) -> None:
+        if not isinstance(payload, dict):
+            raise ValueError(f"{LEARNER}: holds {type(payload).__name__}; allowed: a table "
+                             "as racer train writes it")
         if "actor_adam" not in payload and "actor_opt" in payload:
             raise ValueError(OLDER)
-        if int(payload["episode"]) != index:
-            raise ValueError(f"a damaged saved state (episode {payload['episode']}, "
-                             f"index {index})")
-        self.learner.load_state_dict(payload)
-        self.learner.load_random_state(payload["learner_rng"])
-        self.rng.bit_generator.state = json.loads(payload["rng"])
-        self.noise.load_state_dict({k: v.numpy() for k, v in payload["noise"].items()})
-        self.episode, self.transitions = index, int(payload["transitions"])
-        self._update_credit = float(payload["update_credit"])
-        self._episode_updates = int(payload["episode_updates"])
+        where = f"{LEARNER}."
+        episode = saved_count(payload.get("episode", MISSING), where + "episode")
+        if episode != index:
+            raise ValueError(f"a damaged saved state (episode {episode}, index {index})")
+        transitions = saved_count(payload.get("transitions", MISSING), where + "transitions")
+        credit = saved_number(payload.get("update_credit", MISSING), where + "update_credit",
+                              0.0, 1.0, below=True)
+        updates = saved_count(payload.get("episode_updates", MISSING),
+                              where + "episode_updates")
+        noise = payload.get("noise", MISSING)
+        if not isinstance(noise, dict):
+            raise ValueError(f"{where}noise = {shown(noise)}; allowed: a table of tensors")
+        self.learner.load_state_dict(payload, where)
+        self.learner.load_random_state(payload.get("learner_rng", MISSING),
+                                       where + "learner_rng")
+        restore_random_state(self.rng, saved_text(payload.get("rng", MISSING), where + "rng"),
+                             where + "rng")
+        self.noise.load_state_dict(noise, where + "noise.")
+        self.episode, self.transitions = index, transitions
+        self._update_credit, self._episode_updates = credit, updates
 
     def _load_old_state(self, index: int, model: Path | None) -> None:
         """A state.npz of racer before the checkpoint held the learner: resumable only
@@ -293,12 +321,13 @@ def _to_bytes(payload: dict) -> np.ndarray:
     return np.frombuffer(buffer.getvalue(), dtype=np.uint8)
 
 
-def _from_bytes(data: np.ndarray) -> dict:
-    raw = io.BytesIO(np.asarray(data, dtype=np.uint8).tobytes())
+def _from_bytes(data: bytes) -> dict:
+    raw = io.BytesIO(data)
     try:
         return torch.load(raw, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for bytes that are not its own
-        raise ValueError(f"a damaged saved state ({short_reason(error, 100)})") from None
+        raise ValueError(f"{LEARNER}: not a checkpoint torch can read (damaged: "
+                         f"{short_reason(error, 100)})") from None
 
 
 def load_payload(path: str | os.PathLike[str]) -> dict:

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from racer.agents import registry
-from racer.agents.base import Brain
+from racer.agents.base import Brain, saved_count, saved_text, shown
 from racer.agents.registry import best_file
 from racer.config import Config, load_config, write_config
 from racer.errors import RacerError
@@ -115,7 +115,14 @@ class RunDir:
         config = load_config(path / CONFIG)
         kind = registry.trainer(config, str(path / CONFIG))
         state = load_state(path / STATE)
-        saved = str(state.pop(BRAIN_KEY, kind.name))  # a state of before the key: unchecked
+        saved = state.pop(BRAIN_KEY, kind.name)  # a state of before the key: unchecked
+        try:
+            saved = saved_text(saved, BRAIN_KEY)
+            if saved not in registry.names(trains=True):
+                raise ValueError(f"{BRAIN_KEY} = {shown(saved)}; allowed: "
+                                 + ", ".join(registry.names(trains=True)))
+        except ValueError as error:
+            raise RacerError(f"{path / STATE}: {error}") from None
         if saved != kind.name:
             raise RacerError(f"{path / CONFIG}: run.brain = {kind.name!r}, but {STATE} is of "
                              f"{saved!r}; allowed: {saved!r}, the brain the run started with")
@@ -311,7 +318,13 @@ def save_state(path: Path, state: dict[str, np.ndarray]) -> None:
 
 
 def load_state(path: Path) -> dict[str, np.ndarray]:
+    """state.npz's arrays, its ``index`` (the generation or episode about to run) checked;
+    the brain's load_state checks the rest. RacerError naming the file and what is wrong."""
     state = read_npz(path, "a saved state")
     if "index" not in state:
         raise RacerError(f"{path}: the saved state has no 'index'")
+    try:
+        state["index"] = np.array(saved_count(state["index"], "index"), dtype=np.int64)
+    except ValueError as error:
+        raise RacerError(f"{path}: {error}") from None
     return state
