@@ -95,7 +95,12 @@ def read_bytes(path: str | os.PathLike[str], what: str,
             size = _regular(os.fstat(f.fileno()), path, what, error).st_size
             if limit is not None and size > limit:
                 raise error(too_large(path, what, limit))
-            raw = f.read() if limit is None else f.read(limit + 1)
+            if limit is None:
+                raw = f.read()
+            else:  # read(n) allocates n bytes first: ask for no more than the file holds
+                raw = f.read(min(size, limit) + 1)
+                if len(raw) > size:  # it grew since fstat
+                    raw += f.read(limit + 1 - len(raw))
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except NotADirectoryError:

@@ -83,7 +83,7 @@ class Spec:
             table, key = name.split(".", 1)
             data.setdefault(table, {})[key] = value
         data.setdefault("run", {})["seed"] = seed
-        label = ", ".join(f"{k} = {v!r}" for k, v in self.settings[setting].items())
+        label = ", ".join(f"{k} = {_shown(v)}" for k, v in self.settings[setting].items())
         source = f"{self.source}: [grid] {label}" if label else self.source
         return settled(config_from_dict(data, source), source)
 
@@ -154,7 +154,8 @@ def _base(spec: Path, base: str, source: str) -> dict:
     """The base config's TOML tables; a relative path is taken from the spec's folder, else
     from the working directory; a name that is neither (``td3_5cars``) is that preset."""
     candidates = [Path(base)] if Path(base).is_absolute() else [spec.parent / base, Path(base)]
-    path = next((p for p in candidates if p.is_file()), None)
+    # a FIFO or a device there is the base too, for read_toml to refuse
+    path = next((p for p in candidates if p.exists() and not p.is_dir()), None)
     path = path or presets.resolve(base, f"{source}: sweep.base =")
     data = read_toml(path, "a config file")
     config_from_dict(data, str(path))  # its own faults name its own file
