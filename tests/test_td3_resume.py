@@ -5,6 +5,8 @@ still match its weights."""
 
 from __future__ import annotations
 
+import errno
+import os
 import random
 import signal
 import subprocess
@@ -16,6 +18,7 @@ import numpy as np
 import pytest
 
 from racer.agents import registry
+from racer.agents import td3 as td3_module
 from racer.agents.td3 import TD3Brain, load_payload
 from racer.cli import main
 from racer.config import load_config
@@ -217,3 +220,36 @@ def test_validation_draws_nothing_from_the_training_random_states(tmp_path):
         return [[r[c] for c in picked] for r in session.run(4)]
 
     assert training_rows(Validation(1, 1)) == training_rows(None)
+
+
+def test_a_disk_that_fills_inside_a_model_save_is_one_line_and_the_run_resumes_exactly(
+        tmp_path, uninterrupted, monkeypatch, capsys):
+    """The disk fills half-way through episode 2's model.pt: one line naming it, the model
+    and state of episode 1 left whole, no temp file, no lock; the resumed run is the
+    uninterrupted one. (torch's own file writer would fail inside its zip container with a
+    RuntimeError: model.pt is written by a plain write of torch.save's bytes.)"""
+    out, real, calls = tmp_path / "run", td3_module._write, []
+
+    def fills_up(path: str, data) -> None:
+        calls.append(path)
+        if len(calls) == 3:
+            with open(path, "wb") as f:
+                f.write(bytes(data)[: len(data) // 2])
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(path, data)
+
+    monkeypatch.setattr(td3_module, "_write", fills_up)
+    capsys.readouterr()
+    assert main(["train", "--config", str(toml(tmp_path)), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"{out / 'model.pt'}: {os.strerror(errno.ENOSPC)}" in err
+    assert "racer train --resume" in err
+    assert sorted(p.name for p in out.iterdir()) == ["best.pt", "config.toml", "history.csv",
+                                                     "history.png", "model.pt", "state.npz"]
+    assert load_payload(out / "model.pt")["episode"] == 2
+    with np.load(out / "state.npz") as state:
+        assert int(state["index"]) == 2
+    monkeypatch.undo()
+    assert main(["train", "--resume", str(out), "--quiet"]) == 0
+    assert rows(out) == uninterrupted("uniform")

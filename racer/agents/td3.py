@@ -222,7 +222,12 @@ class TD3Brain(Brain):
             "episode": self.episode, "transitions": self.transitions,
             **self.learner.state_dict(),
         }
-        atomic_write(path, lambda temp: torch.save(payload, temp), suffix=".pt")
+        # torch.save into memory, then one plain write: torch's own file writer turns a full
+        # disk into a RuntimeError from inside its zip container ("unexpected pos 128 vs 0"),
+        # where a write of ours raises the system's OSError (ENOSPC) naming the file.
+        buffer = io.BytesIO()
+        torch.save(payload, buffer)
+        atomic_write(path, lambda temp: _write(temp, buffer.getbuffer()), suffix=".pt")
 
     def load_state(self, state: dict[str, np.ndarray], model: Path | None) -> None:
         """Continue a run from its checkpoint, state() (the model file is not read: it may
@@ -312,6 +317,11 @@ class ActorBrain(Brain):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return to_car_actions(drive(self.actor, obs))
+
+
+def _write(path: str, data) -> None:
+    with open(path, "wb") as f:
+        f.write(data)
 
 
 def _to_bytes(payload: dict) -> np.ndarray:
