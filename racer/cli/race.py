@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from racer.cli.common import PathArgument
 from racer.errors import RacerError
@@ -103,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         raise RacerError("--human drives with the window's arrow keys: leave out --headless")
     race = HeadlessRace(lineup(args.models, args.pursuit), track, args.laps, grace_s,
                         time_limit_s=time_limit_s)
-    results = race.run()
+    results = run_with_progress(race)
     if args.json:
         print(json.dumps({"track_seed": track.seed, "laps": args.laps, "grace_s": grace_s,
                           "time_limit_s": race.time_limit_s, "duration_s": race.duration_s,
@@ -111,3 +112,17 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(results_table(results) + "\n\n" + lasted(race.duration_s, race.time_limit_s))
     return 0
+
+
+def run_with_progress(race) -> list[dict]:
+    """Race to the end, with a bar of the race's time on stderr where that is a terminal (a
+    race of 100,000 laps runs to its time limit, 3600 s: a minute or more)."""
+    from tqdm import tqdm
+
+    world = race.world
+    with tqdm(total=world.max_ticks, unit=" ticks", disable=None, leave=False,
+              dynamic_ncols=True, file=sys.stderr, desc="racing") as bar:
+        while not race.step():
+            if world.tick % 200 == 0:
+                bar.update(world.tick - bar.n)
+    return race.record.results(world)
