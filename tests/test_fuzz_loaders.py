@@ -265,3 +265,108 @@ def torch_model() -> bytes:
 def test_mangled_torch_models_are_loaded_or_refused(tmp_path, torch_model, data):
     raw = data.draw(mangled(torch_model))
     loads_or_refuses(registry.load_brain, write(tmp_path, "model.pt", raw))
+
+
+# ------------------------------------------- issue 27: numbers past a float, zips that lie
+
+
+def number_paths(value, path: tuple = ()):
+    """The place of every number in nested lists and objects, as key and index paths."""
+    if isinstance(value, dict):
+        for key, inner in value.items():
+            yield from number_paths(inner, (*path, key))
+    elif isinstance(value, list | tuple):
+        for index, inner in enumerate(value):
+            yield from number_paths(inner, (*path, index))
+    elif isinstance(value, int | float) and not isinstance(value, bool):
+        yield path
+
+
+HUGE = st.tuples(st.sampled_from(["", "-"]), st.integers(1, 9), st.integers(310, 6000)).map(
+    lambda t: f"{t[0]}{t[1]}" + "0" * (t[2] - 1))
+"""An integer literal of 310 to 6,000 digits: beyond a float (about 1.8e308), and past 4,300
+digits beyond what Python's int() reads from text."""
+
+
+def with_literal(data, path: tuple, literal: str) -> str:
+    """data as JSON text, the number at ``path`` replaced by ``literal``."""
+    data = json.loads(json.dumps(data))
+    holder = data
+    for step in path[:-1]:
+        holder = holder[step]
+    holder[path[-1]] = "HUGE-NUMBER"
+    return json.dumps(data).replace('"HUGE-NUMBER"', literal)
+
+
+def refuses(load, path: Path, needle: str) -> None:
+    with pytest.raises(RacerError) as caught:
+        load(path)
+    assert "\n" not in str(caught.value) and needle in str(caught.value), str(caught.value)
+
+
+TRACK_NUMBERS = sorted(number_paths(TRACK), key=str)
+SAVE_NUMBERS = sorted(number_paths(SAVE), key=str)
+
+
+@FUZZ
+@given(place=st.sampled_from(TRACK_NUMBERS), literal=HUGE)
+def test_an_integer_past_a_float_anywhere_in_a_track_is_refused(tmp_path, place, literal):
+    """Coordinates, gates, the spawn and its angle, the seed, the cells: json reads such a
+    number as a Python int, which float() refuses with OverflowError."""
+    refuses(Track.load, write(tmp_path, "track.json", with_literal(TRACK, place, literal)),
+            "is too large")
+
+
+@FUZZ
+@given(place=st.sampled_from(SAVE_NUMBERS), literal=HUGE)
+def test_an_integer_past_a_float_anywhere_in_a_save_is_refused(tmp_path, place, literal):
+    refuses(registry.load_brain, write(tmp_path, "save.json", with_literal(SAVE, place, literal)),
+            "is too large")
+
+
+BIG = st.one_of(HUGE, st.integers(-2**4000, 2**4000).map(str))
+
+
+@FUZZ
+@given(table=st.sampled_from(TABLES[:4]), key=st.sampled_from(FIELDS), literal=BIG,
+       in_list=st.booleans())
+def test_configs_with_integers_past_a_float_are_loaded_or_refused(tmp_path, table, key,
+                                                                  literal, in_list):
+    value = f"[6, {literal}, 2]" if in_list else literal
+    loads_or_refuses(load_config, write(tmp_path, "config.toml", f'[{table}]\n"{key}" = {value}\n'))
+    write(tmp_path, "base.toml", "")
+    spec = f"[sweep]\nbase = 'base.toml'\nseeds = [0]\n[grid]\n'{table}.{key}' = [{value}]\n"
+    loads_or_refuses(load_spec, write(tmp_path, "spec.toml", spec))
+
+
+def central_records(raw: bytes) -> list[int]:
+    """Where a zip's central directory records start."""
+    found, at = [], raw.find(b"PK\x01\x02")
+    while at >= 0:
+        found.append(at)
+        at = raw.find(b"PK\x01\x02", at + 4)
+    return found
+
+
+@FUZZ
+@given(data=st.data(), which=st.sampled_from(["npz", "packed npz", "pt"]),
+       field=st.sampled_from([20, 24]), claim=st.integers(0, 2**32 - 1))
+def test_a_zip_directory_that_lies_is_refused_unpacked(tmp_path, torch_model, data, which,
+                                                       field, claim):
+    """A model whose zip directory claims any compressed (20) or unpacked (24) size for any
+    entry loads or is refused, and nothing is unpacked past what the directory allows: the
+    memory Python allocates stays under 64 MB however much is claimed."""
+    import tracemalloc
+
+    raw = {"npz": NETWORK, "packed npz": PACKED, "pt": torch_model}[which]
+    record = data.draw(st.sampled_from(central_records(raw)))
+    changed = bytearray(raw)
+    changed[record + field:record + field + 4] = claim.to_bytes(4, "little")
+    path = write(tmp_path, "model.pt" if which == "pt" else "model.npz", bytes(changed))
+    tracemalloc.start()
+    try:
+        loads_or_refuses(registry.load_brain, path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 64 * 2**20, f"{peak / 2**20:.0f} MB"
