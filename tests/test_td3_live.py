@@ -11,7 +11,7 @@ import pyglet
 pyglet.options["headless"] = True
 
 from pyglet.window import key  # noqa: E402
-from test_window import make_app, press  # noqa: E402
+from test_window import at_max, make_app, press  # noqa: E402
 
 from racer.cli import main  # noqa: E402
 from racer.config import load_config  # noqa: E402
@@ -136,3 +136,71 @@ def test_a_save_does_the_owed_updates_first_so_the_run_resumes_with_them(tmp_pat
     run = WindowRun(registry.kind("td3"), config, session, tmp_path / "runs")
     assert run.save() is not None
     assert session.owed == 0 and brain.learner.critic_updates >= row["updates"]
+
+
+def test_behind_the_drive_slows_then_waits_for_the_learner_with_the_view_drawn_on(tmp_path):
+    """A learner left without bound fell 19 to 34 episodes behind on a busy machine and
+    the real window's runs scored half of racer train's (docs/training.md#td3-in-the-window):
+    now, while two ended episodes owe updates, a frame runs one tick at most; with three,
+    the car waits (the frames go on, the HUD says why) while the learner catches up."""
+    config = load_config("td3").with_overrides("td3", **QUICK, min_episode_updates=6000)
+    window = make_app(tmp_path, brain="td3", config=config)
+    at_max(window)
+    race, ticks, longest = window.race, {2: [], 3: []}, 0.0
+    before = {"ticks": 0, "owed": 0, "at": time.perf_counter()}
+
+    def frame() -> None:
+        nonlocal longest
+        if before["owed"] > 1:
+            ticks[min(before["owed"], 3)].append(race.ticks_run - before["ticks"])
+            assert race.message.startswith("the car ")
+            assert "for the learner: " in race.message
+        now = time.perf_counter()
+        longest = max(longest, now - before["at"])
+        before.update(ticks=race.ticks_run, owed=race.session.owed, at=now)
+
+    started, learner = time.perf_counter(), race.session.brain.learner
+    while time.perf_counter() - started < 60 and len(ticks[3]) < 5:
+        window.run_frames(frames=5, on_frame=frame)
+        assert race.session.owed <= 3
+    updates = learner.critic_updates
+    window.run_frames(frames=5, on_frame=frame)
+    assert ticks[2] and max(ticks[2]) <= 1 and sum(ticks[2]) > 0  # slowed, driving
+    assert len(ticks[3]) >= 5 and max(ticks[3]) == 0  # waited, frame by frame,
+    assert learner.critic_updates > updates  # the learner catching up meanwhile
+    assert longest < 1.0  # never one long stall
+    window.close()
+
+
+def test_s_and_esc_wait_for_the_owed_updates_with_the_view_drawn_on(tmp_path):
+    """S saved at once, doing every owed update first: the view stood still for 4 to 215 s
+    on a busy machine. Now S (and Esc, which saves too) waits, frame by frame, the HUD
+    saying so, and saves once the learner has caught up."""
+    config = load_config("td3").with_overrides("td3", **QUICK, min_episode_updates=400)
+    window = make_app(tmp_path, brain="td3", config=config)
+    at_max(window)
+    race = window.race
+    while not race.session.owed:
+        window.run_frames(frames=1)
+    press(window, key.S)
+    assert race.pending == "save" and "saving once the learner has caught up" in race.message
+    ticks, longest, frames = race.ticks_run, 0.0, 0
+    while race.pending and frames < 2000:
+        start = time.perf_counter()
+        window.run_frames(frames=1)
+        longest, frames = max(longest, time.perf_counter() - start), frames + 1
+    assert not race.pending and race.session.owed == 0 and frames > 1
+    assert race.ticks_run == ticks  # the car waited for the save
+    assert race.message.startswith("saved ") and race.run.run_dir is not None
+    assert (race.run.run_dir / "model.pt").is_file()
+    assert longest < 1.0  # frame by frame, never one long stall
+    while not race.session.owed:
+        window.run_frames(frames=1)
+    press(window, key.ESCAPE)
+    assert window.page is race and race.pending == "leave"
+    while window.page is race and frames < 4000:
+        window.run_frames(frames=1)
+        frames += 1
+    assert window.page.name == "picker" and "td3" in window.kept
+    assert window.kept["td3"].session.owed == 0
+    window.close()

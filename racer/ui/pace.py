@@ -39,21 +39,24 @@ class Pacer:
         self.accumulator = 0.0
 
     def frame(self, dt: float, speed: float | str, tick: Callable[[], None],
-              paused: bool = False) -> int:
+              paused: bool = False, most: int = MAX_TICKS_PER_FRAME) -> int:
         """One frame of ``dt`` s at ``speed``: runs ``tick`` as often as due and as the budget
-        allows; returns how many ran."""
+        allows, at most ``most`` times; returns how many ran."""
         start = self.clock()
         ticks = 0
         if not paused:
             if speed == "max":
                 self.accumulator = 0.0
-                while ticks < MAX_TICKS_PER_FRAME and self.clock() - start < self.budget:
+                while ticks < most and self.clock() - start < self.budget:
                     tick()
                     ticks += 1
             else:
                 self.accumulator = min(self.accumulator + dt * float(speed),
                                        MAX_TICKS_PER_FRAME * TICK)
                 while self.accumulator >= TICK - 1e-9:  # the epsilon absorbs float sums
+                    if ticks >= most:
+                        self.accumulator = min(self.accumulator, TICK)  # drop the backlog
+                        break
                     tick()
                     ticks += 1
                     self.accumulator -= TICK

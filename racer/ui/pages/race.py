@@ -32,8 +32,8 @@ from racer.race.race import RaceRecord, lasted, results_table
 from racer.track import generate_track
 from racer.training import Session
 from racer.ui.keys import KEYMAP
-from racer.ui.pace import FRAME_BUDGET, SPEEDS, Pacer, speed_text
-from racer.ui.panels.hud import race_status
+from racer.ui.pace import FRAME_BUDGET, MAX_TICKS_PER_FRAME, SPEEDS, Pacer, speed_text
+from racer.ui.panels.hud import plural, race_status
 from racer.ui.panels.minimap import fit_track
 from racer.ui.panels.overlay import ui_scale
 from racer.ui.panels.race_panels import RacePanels
@@ -57,10 +57,17 @@ MAX_SEED_DIGITS = 10
 LEARN_MIN_S = 0.004
 """Seconds of owed learning (TD3's updates after a crash) a frame does at least, however
 busy its ticks: up to FRAME_BUDGET with them, so at 1x nearly all of it (Session.learn)."""
-LEARN_BEHIND_S = 0.025
-"""... and while two or more ended episodes still owe updates (a slow machine, a high
-speed): the frame rate falls, the car's speed does not, and the learner keeps up (the
-lag cost a 50-episode run most of its score: docs/training.md#td3-in-the-window)."""
+LEARN_BEHIND_S = 0.05
+"""Seconds of owed learning a frame does while the learner is behind: when two ended
+episodes owe updates (a busy machine, a high speed), the drive slows to a tick a frame;
+past MOST_OWED, the car waits. Without this bound the real window fell 19 to 34 episodes
+behind on a busy machine and its runs scored half of racer train's
+(docs/training.md#td3-in-the-window). The view is drawn on meanwhile, the HUD saying why."""
+MOST_OWED = 2
+"""Ended episodes that may owe updates while the car drives."""
+LEARN_WAITING_S = 0.05
+"""Seconds of owed learning a frame does while a save or Esc waits for it (the car waits,
+the view is drawn on, the HUD counts the episodes down)."""
 COUNTDOWN = 3.0
 """Seconds of "3, 2, 1" before a race of several drivers, or yours, starts."""
 GO_SHOWN = 0.8
@@ -97,6 +104,9 @@ class RacePage:
         self.waiting = ""
         """Why the race waits for a key ("crashed": Drive yourself after a crash;
         "finished": the results of a race of several drivers), or ""."""
+        self.pending = ""
+        """What waits for the learner's owed updates ("save": S; "leave": Esc), or "": a
+        save records the run as racer train would, every ended episode learnt."""
         self.typing: str | None = None
         """The track seed being typed (G), or None."""
         self.message, self._message_until = "", 0.0
@@ -180,9 +190,24 @@ class RacePage:
         """Stop driving the run (its world's drawing freed) and hand it back."""
         run, self.run = self.run, None
         self._speeds[run.kind.name] = self.speed_index
-        self.countdown, self.waiting = 0.0, ""
+        self.countdown, self.waiting, self.pending = 0.0, "", ""
         self.scene.delete()
         return run
+
+    def _owed_text(self) -> str:
+        return f"{plural(self.session.owed, 'ended episode')} to learn from"
+
+    def _settle_pending(self) -> None:
+        """A frame of the owed learning that a save or Esc waits for; the action once done."""
+        if self.session.learn(LEARN_WAITING_S):
+            what = "saving" if self.pending == "save" else "back to the picker"
+            self.say(f"{what} once the learner has caught up: {self._owed_text()}")
+            return
+        action, self.pending = self.pending, ""
+        if action == "save":
+            self.save()
+        else:
+            self.app.back_to_picker()
 
     # ------------------------------------------------------------------ the loop
 
@@ -191,12 +216,21 @@ class RacePage:
         the frame's time left (Session.learn), then the camera."""
         if self.countdown > 0 and not self.paused:
             self._count_down(dt)
-        start = time.perf_counter()
+        start, owed = time.perf_counter(), self.session.owed
         self.pacer.frame(dt, SPEEDS[self.speed_index], self._tick,
-                         paused=self.paused or bool(self.waiting) or self.countdown > 0)
-        if self.session.owed and not self.paused:  # more of the frame while far behind
-            least = LEARN_BEHIND_S if self.session.owed > 1 else LEARN_MIN_S
-            self.session.learn(max(least, FRAME_BUDGET - (time.perf_counter() - start)))
+                         paused=self.paused or bool(self.waiting) or self.countdown > 0
+                         or bool(self.pending) or owed > MOST_OWED,
+                         most=1 if owed > 1 else MAX_TICKS_PER_FRAME)
+        if self.pending:
+            self._settle_pending()
+            if self.run is None:  # Esc's wait is over: the picker shows
+                return
+        elif owed > 1 and not self.paused:  # behind: slowed, or (far behind) waiting
+            self.session.learn(LEARN_BEHIND_S)
+            what = "waits" if owed > MOST_OWED else "slows to a tick a frame"
+            self.say(f"the car {what} for the learner: {self._owed_text()}", seconds=0.5)
+        elif self.session.owed and not self.paused:
+            self.session.learn(max(LEARN_MIN_S, FRAME_BUDGET - (time.perf_counter() - start)))
         if self.waiting == "finished" and not self.app.overlay.visible:
             self.show_results()  # after F1's help: the finish screen again, not half of it
         world = self.session.world
@@ -461,6 +495,9 @@ class RacePage:
         learns kept): from the countdown and from the finish screen at once."""
         if self.app.overlay.visible not in ("", "results"):
             self.app.overlay.hide()
+        elif self.session.owed:  # the run is kept and saved: once its episodes are learnt
+            self.pending = "leave"
+            self._settle_pending()
         else:
             self.app.back_to_picker()
 
@@ -536,6 +573,10 @@ class RacePage:
             return None
         if not brain.can_save:
             self.say(f"nothing to save yet: no {self.kind.unit} has finished")
+            return None
+        if self.session.owed:  # saved by update() once its episodes are learnt
+            self.pending = self.pending or "save"
+            self._settle_pending()
             return None
         model = self.run.save()
         self.say(f"saved {model}")
