@@ -54,7 +54,7 @@ MAX_UNITS = 10_000_000
 MAX_VALIDATION_TRACKS = 1000
 """The most validation tracks (run.validation_tracks; default 20)."""
 CONFIG_LIMIT = 2**20
-"""The most bytes a config file or sweep spec may hold (the presets: under 3 kB)."""
+"""The most bytes a config file or sweep spec may hold (the presets: under 1.4 kB)."""
 
 
 def td3_hidden_ok(hidden: object, inputs: int = 6 + 2, outputs: int = 1) -> bool:
