@@ -108,6 +108,10 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
     if unknown:
         raise ConfigError(f"{source}: unknown table [{unknown[0]}]; allowed: [sweep], [grid]")
     sweep, grid = data.get("sweep", {}), data.get("grid", {})
+    for name, table in (("sweep", sweep), ("grid", grid)):
+        if not isinstance(table, dict):
+            raise ConfigError(f"{source}: {name} = {_shown(table)}; allowed: a table, "
+                              f"[{name}]")
     for key in sorted(sweep):
         if key not in SWEEP_KEYS:
             raise ConfigError(f"{source}: unknown key sweep.{key}; allowed: "
