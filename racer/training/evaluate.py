@@ -20,7 +20,8 @@ from racer.world import EPISODE_TICKS, World
 
 MAX_EVAL_TRACKS = 10_000
 """The most tracks one evaluation drives (racer eval --tracks, a sweep's eval_tracks;
-default 30). Each costs about 20 ms to build and 0.1 s to drive on one core."""
+default 30). A track takes 3 ms to build and, a car that lasts its 30 s, up to 0.6 s to
+drive (the pursuit driver, its planning included, on a busy core): 10,000 take 1.5 hours."""
 CHUNK = 64
 """Tracks that race at once, in one World: a car drives on its track as it would alone,
 so the scores are the same in chunks of any size (tests/test_parallel.py)."""
