@@ -2,8 +2,10 @@
 and the minimap on, in a 1280 x 720 window in pyglet's headless mode (EGL over Mesa's
 software renderer), 3 runs: frames per second, and frames per CPU-second (the process's
 CPU time, all its threads: the renderer's too), which a busy machine changes far less
-than the wall clock; and how long the frames took, ms (`frame_ms`: the median, the 95th
-percentile, the longest), which says how smooth the view is. What docs/window.md's Frame
+than the wall clock; how long the frames took, ms (`frame_ms`: the median, the 95th
+percentile, the longest), which says how smooth the view is; and the main thread's CPU
+time a frame (`main_cpu_ms`, the same three), where the window's own long frames show
+even on a busy machine. What docs/window.md's Frame
 rate section quotes (issue 26: >= 60 frames per second on a quiet machine). Timing lives
 here, not in the tests (DESIGN.md: benchmarks are never timed tests).
 
@@ -31,22 +33,33 @@ WARM_UP = 30
 
 
 def one_run(frames: int, width: int, height: int, antialias: str = "auto") -> dict:
-    """One window's frames per second and per CPU-second, and how long its frames took
-    (ms: the median, the 95th percentile and the longest), which says how smooth it is."""
+    """One window's frames per second and per CPU-second, how long its frames took (ms:
+    the median, the 95th percentile and the longest), which says how smooth it is, and
+    the main thread's CPU time a frame (the same three), which the machine's other work
+    changes far less (the renderer's threads draw beside it)."""
     window = App(AppOptions(runs=Path("/tmp/racer-fps-runs"), brain="ea", width=width,
                             height=height, antialias=antialias), visible=False)
     window.race.debug = True
     window.race.panels.show_network = True
     window.race.panels.show_minimap = True
     window.run_frames(frames=WARM_UP)
-    ends = [time.perf_counter()]
+    ends, main = [time.perf_counter()], [time.thread_time()]
+
+    def stamp() -> None:
+        ends.append(time.perf_counter())
+        main.append(time.thread_time())
+
     cpu = time.process_time()
-    window.run_frames(frames=frames, on_frame=lambda: ends.append(time.perf_counter()))
+    window.run_frames(frames=frames, on_frame=stamp)
     wall, cpu = ends[-1] - ends[0], time.process_time() - cpu
     window.close()
-    ms = np.diff(ends) * 1e3
     return {"frames_per_s": round(frames / wall, 1), "frames_per_cpu_s": round(frames / cpu, 1),
-            "frame_ms": [round(float(np.percentile(ms, q)), 1) for q in (50, 95, 100)]}
+            "frame_ms": spread(np.diff(ends)), "main_cpu_ms": spread(np.diff(main))}
+
+
+def spread(seconds: np.ndarray) -> list[float]:
+    """The median, the 95th percentile and the largest of ``seconds``, in ms."""
+    return [round(float(np.percentile(seconds, q)) * 1e3, 1) for q in (50, 95, 100)]
 
 
 def main() -> None:
