@@ -159,6 +159,13 @@ def _group(order: int) -> pyglet.graphics.Group:
     return _GROUPS.setdefault(order, pyglet.graphics.Group(order))
 
 
+def _at(label: pyglet.text.Label, x: float, y: float) -> None:
+    """Move ``label`` to (x, y) unless it stands there: a move rewrites every glyph's
+    vertices, and a parked or crashed car's number stays where it is."""
+    if label.position != (x, y, 0.0):
+        label.position = (x, y, 0.0)
+
+
 class WorldText:
     """A label at a world point, its glyphs in window px (:func:`screen_text_shader`), over
     a dark twin 1.5 window px down-right so that it reads on white kerbs and cars too."""
@@ -181,15 +188,17 @@ class WorldText:
             set_text(label, text)
             if anchor is not None and (label.anchor_x, label.anchor_y) != anchor:
                 label.anchor_x, label.anchor_y = anchor
-            label.position = (x + d, y - d, 0.0)
+            _at(label, x + d, y - d)
 
     def move(self, x: float, y: float, zoom: float = 1.0) -> None:
         """To world (x, y) px, its text and anchor as they are (no relayout)."""
-        self.shadow.position = (x + 1.5 / zoom, y - 1.5 / zoom, 0.0)
-        self.label.position = (x, y, 0.0)
+        _at(self.shadow, x + 1.5 / zoom, y - 1.5 / zoom)
+        _at(self.label, x, y)
 
     def show(self, visible: bool) -> None:
-        self.shadow.visible = self.label.visible = visible
+        for label in (self.shadow, self.label):
+            if label.visible != visible:  # (each set rewrites every glyph's vertices)
+                label.visible = visible
 
     @property
     def font_size(self) -> float:
