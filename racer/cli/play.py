@@ -37,7 +37,7 @@ def add_parser(sub) -> None:
     play.add_argument("--antialias", default="auto", choices=ANTIALIAS,
                       help="multisampling (smooth edges): auto (default: on unless the GL "
                       "renderer draws on the CPU, as Mesa's llvmpipe does, where it costs "
-                      "about 40%% of the frame rate), on or off")
+                      "half the frame rate), on or off")
     play.add_argument("--headless", action="store_true",
                       help="no screen: run in pyglet's headless mode (EGL), for CI and pictures")
     play.add_argument("--ticks", type=int, default=1200,

@@ -15,9 +15,9 @@ SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software rasterizer",
                       "swiftshader", "gdi generic", "software renderer")
 """Words in GL_RENDERER (lower case) that name a renderer drawing on the CPU: Mesa's
 llvmpipe, softpipe and swrast, Google's SwiftShader, Windows' "GDI Generic", Apple's
-"Software Renderer". There 4x multisampling costs about 40% of the frame rate (Mesa's
-llvmpipe on 2 cores: 26 to 32 frames a second with it, 49 to 63 without; docs/window.md,
-Frame rate)."""
+"Software Renderer". There 4x multisampling costs half the frame rate (docs/window_fps.py
+on Mesa's llvmpipe, 2 cores: 21 frames per CPU-second with it, 42 to 44 without; the
+figures are in docs/window.md, Frame rate)."""
 
 
 def display_available() -> bool:
