@@ -10,6 +10,11 @@ import sys
 from racer.cli.common import PathArgument, positive
 from racer.errors import RacerError
 
+FAILED_TRIALS = 1
+"""racer sweep's exit status when trials failed (the others' report is written all the
+same); 2 is a user's mistake found before any trial ran, 0 a sweep whose trials all
+finished (or that Ctrl+C stopped)."""
+
 
 def add_parser(sub) -> None:
     sweep = sub.add_parser("sweep", help="train many seeds and settings on Ray, then report",
@@ -18,13 +23,16 @@ def add_parser(sub) -> None:
                            "Tune: a local Ray cluster of this machine's cores, or an existing "
                            "one with --address. Writes DIR/summary.csv, summary.md and "
                            "curves.png. Ctrl+C stops with the finished trials kept; --resume "
-                           "continues.")
+                           "continues, running failed trials again. Exit status 1 when trials "
+                           "failed (each named, the others reported), 2 for a spec, --address "
+                           "or DIR that cannot run, before Ray starts.")
     sweep.add_argument("spec", metavar="SPEC", action=PathArgument,
                        help="the sweep spec, TOML (configs/sweeps/)")
     sweep.add_argument("--out", metavar="DIR", required=True, action=PathArgument,
                        help="the sweep's directory")
     sweep.add_argument("--address", metavar="ADDR",
-                       help="an existing Ray cluster (default: RAY_ADDRESS, else a local one)")
+                       help="an existing Ray cluster: auto (this machine's), HOST:PORT or "
+                       "ray://HOST:PORT (default: RAY_ADDRESS, else a new local one)")
     sweep.add_argument("--workers", type=int,
                        help="trials at a time (default: one per core here; on a cluster, as "
                        "many as it has cores for)")
@@ -60,4 +68,9 @@ def run(args: argparse.Namespace) -> int:
     if summary["finished"] + summary["failed"] < summary["trials"]:
         print(f"racer: the sweep stopped before its end; racer sweep {args.spec} --out "
               f"{args.out} --resume continues it", file=sys.stderr)
+    if summary["failed"]:
+        print(f"racer: {summary['failed']} of {summary['trials']} trials failed (each named "
+              f"above); racer sweep {args.spec} --out {args.out} --resume runs them again",
+              file=sys.stderr)
+        return FAILED_TRIALS
     return 0

@@ -31,8 +31,9 @@ import numpy as np
 
 from racer import presets
 from racer.config import MAX_UNITS, Config, config_from_dict, read_toml
-from racer.errors import ConfigError
+from racer.errors import ConfigError, RacerError
 from racer.files import atomic_write_text
+from racer.track import Track
 from racer.training.evaluate import MAX_EVAL_TRACKS
 from racer.training.history import History, moving_average
 from racer.training.train import settled
@@ -91,6 +92,21 @@ class Spec:
     def trials(self) -> list[tuple[int, int]]:
         """(setting, seed) of every trial."""
         return [(k, s) for k in range(len(self.settings)) for s in self.seeds]
+
+    def check(self) -> None:
+        """Every trial as it will start, before any does (a sweep checks it before Ray): each
+        setting's config (a trial's is its setting's with its own run.seed, which load_spec
+        checked) and each track a setting names (run.track) loaded. RacerError (a
+        ConfigError, a TrackError) naming the file otherwise."""
+        tracks: set[str] = set()
+        for setting in range(len(self.settings)):
+            config = self.config(setting, self.seeds[0])
+            if config.run.track and config.run.track not in tracks:
+                try:
+                    Track.from_file(config.run.track)
+                except RacerError as error:
+                    raise type(error)(f"{self.source}: run.track: {error}") from None
+                tracks.add(config.run.track)
 
 
 def trial_name(setting: int, seed: int) -> str:
