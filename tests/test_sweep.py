@@ -218,7 +218,7 @@ milestones = [1]
     failed = [line for line in captured.err.splitlines() if "trial setting1-seed3" in line]
     assert failed == [f"racer: trial setting1-seed3 failed (2 attempts): {out}/runs/"
                       f"setting1-seed3/state.npz: {os.strerror(errno.ENOSPC)}"]  # retried
-    assert "racer: 2 of 4 trials failed" in captured.err
+    assert "racer: 2 of 4 trials failed" in captured.err and "Traceback" not in captured.err
     assert json.loads((out / "trials" / "setting1-seed3.failed").read_text())["attempts"] == 2
     (setting,) = summary["settings"]
     assert setting["n"] == 2 and setting["eval_min"] <= setting["eval_mean"] <= setting["eval_max"]

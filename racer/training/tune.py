@@ -15,6 +15,7 @@ is imported only here, only when a sweep runs.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import shutil
 import sys
@@ -154,13 +155,23 @@ def run_sweep(spec: Spec, spec_text: str, out: Path, *, address: str | None = No
                  runtime_env={"env_vars": {"RAY_CHDIR_TO_TRIAL_DIR": "0"}})
     except ConnectionError as error:  # "auto" with no cluster on this machine, say
         raise RacerError(f"--address {address}: {short_reason(error)}") from None
+    # Tune logs each failed attempt's traceback (and "Trials did not complete"): the report
+    # names each failed trial in one line instead.
+    tune_log = logging.getLogger("ray.tune")
+    level = tune_log.level
+    tune_log.setLevel(logging.CRITICAL)
     try:
         trainable = tune.with_resources(
             tune.with_parameters(run_trial, spec=spec, out=str(out)), {"cpu": 1})
         storage = out / "ray"
         if resume:
-            tuner = tune.Tuner.restore(str(storage / EXPERIMENT), trainable,
-                                       resume_unfinished=True, restart_errored=True)
+            try:
+                tuner = tune.Tuner.restore(str(storage / EXPERIMENT), trainable,
+                                           resume_unfinished=True, restart_errored=True)
+            except Exception as error:  # Ray's own state there is gone or damaged
+                raise RacerError(f"{storage / EXPERIMENT}: Ray cannot resume the sweep from "
+                                 f"it ({type(error).__name__}: {short_reason(error)})"
+                                 ) from None
         else:
             tuner = tune.Tuner(
                 trainable,
@@ -173,6 +184,7 @@ def run_sweep(spec: Spec, spec_text: str, out: Path, *, address: str | None = No
         with Progress(out, len(spec.trials), progress):
             grid = tuner.fit()
     finally:
+        tune_log.setLevel(level)
         ray.shutdown()
     return report(spec, out, grid)
 
