@@ -9,6 +9,9 @@
   (the least and 4K), every panel on (the debug view, the network panel, the minimap);
 - finish.png: the finish screen of a race of a saved model against the pursuit driver;
 - editor.png: the track editor on a loop laid on the tile grid, ports moved.
+
+Multisampled (antialias "on"), which `racer play` leaves off on a software renderer
+for its frame rate: the pictures are smooth-edged as on a machine with a GPU.
 """
 
 import os
@@ -46,7 +49,7 @@ def at_max(window: App, until) -> None:
 def evolution(runs: Path) -> tuple[Path, dict]:
     """picker.png, race.png, window.png and network.png; returns the run it saved and the
     window's kept runs (Esc keeps it, to resume)."""
-    window = App(AppOptions(runs=runs), visible=False)
+    window = App(AppOptions(runs=runs, antialias="on"), visible=False)
     window.screenshot(DOCS / "picker.png")
     press(window, key._1)  # Evolution
     at_max(window, lambda: len(window.race.session.history) >= 12)  # some learning first
@@ -74,7 +77,8 @@ def sizes(runs: Path, kept: dict) -> None:
     """window_WxH.png for each of SIZES: the run kept at 1280 x 720 resumed in a window of
     that size (picked again on the picker, as after Esc), every panel on."""
     for width, height in SIZES:
-        window = App(AppOptions(runs=runs, width=width, height=height), visible=False)
+        window = App(AppOptions(runs=runs, width=width, height=height, antialias="on"),
+                     visible=False)
         window.kept.update(kept)
         press(window, key._1)  # Evolution: resumes where it was left
         press(window, key.D)
@@ -92,8 +96,8 @@ def sizes(runs: Path, kept: dict) -> None:
 
 def finish(runs: Path, model: Path) -> None:
     race = next(k.name for k in registry.BRAINS if k.races)
-    window = App(AppOptions(runs=runs, brain=race, race=RaceSetup((str(model),), True, False,
-                                                                   2)), visible=False)
+    setup = RaceSetup((str(model),), True, False, 2)
+    window = App(AppOptions(runs=runs, antialias="on", brain=race, race=setup), visible=False)
     window.run_frames(frames=200)  # the countdown
     at_max(window, lambda: window.race.waiting == "finished")
     window.run_frames(frames=90)  # the camera glides to the winner, beside the results
@@ -102,7 +106,7 @@ def finish(runs: Path, model: Path) -> None:
 
 
 def editor(runs: Path) -> None:
-    window = App(AppOptions(runs=runs), visible=False)
+    window = App(AppOptions(runs=runs, antialias="on"), visible=False)
     press(window, key.E)
     draft = window.editor.draft
     for cell in cells_around_the_border():

@@ -399,6 +399,8 @@ def test_a_race_counts_down_names_its_drivers_and_ends_on_the_finish_screen(tmp_
     window.race.selected = 1  # the HUD tells a parked car from a crashed one
     status = "\n".join(window.race.status_lines())
     assert "finished 1 of 3" in status and "car 2: FINISHED" in status
+    laps_done = int(record.results(world)[0]["laps"])  # its laps, not "lap" the one after
+    assert f"{laps_done} lap{'s' if laps_done > 1 else ''} done" in status
     track = window.race.session.world.track
     press(window, key.R)  # again on this track, after a countdown
     assert window.race.session.world.track is track and window.race.countdown > 0

@@ -65,10 +65,12 @@ def race_status(title: str, unit: str, session, selected: int, speed: str, fps: 
         lines.append(f"last {unit}: max {_num(last['max'])}, mean {last['mean']:.1f}")
     score = int(world.score[selected])
     k = len(world.checkpoints)
-    state = ("FINISHED, " if finished is not None and finished[selected] else
-             "CRASHED, " if not world.alive[selected] else "")
+    done = finished is not None and bool(finished[selected])
+    state = "FINISHED, " if done else "CRASHED, " if not world.alive[selected] else ""
+    lap = (f"{plural(int(laps(score, k)), 'lap')} done" if done  # (not the lap after)
+           else f"lap {int(laps(score, k)) + 1}")
     lines.append(f"car {selected + 1}: {state}{plural(score, 'checkpoint')} on this track, "
-                 f"lap {int(laps(score, k)) + 1}, {world.speed[selected]:.1f} px/tick")
+                 f"{lap}, {world.speed[selected]:.1f} px/tick")
     lines.append(f"{speed}   {fps:.0f} fps")
     lines.extend(brain.status())  # TD3, DDPG: the phase (warm-up, learning) first
     if getattr(session, "owed", 0):
