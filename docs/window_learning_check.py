@@ -83,10 +83,13 @@ def window_run(brain: str, seed: int, n: int, speed, tracks, runs: Path) -> dict
         press(app, key.BRACKETRIGHT)
     session, learner = race.session, race.session.brain.learner
     copies, marks, due = [], [], marks_of(n)
-    watch = {"pose": None, "since": time.perf_counter(), "still": 0.0, "owed": 0}
+    watch = {"pose": None, "since": time.perf_counter(), "still": 0.0, "owed": 0,
+             "frame_at": time.perf_counter(), "longest_frame": 0.0}
 
     def on_frame() -> None:
         now, world = time.perf_counter(), session.world
+        watch["longest_frame"] = max(watch["longest_frame"], now - watch["frame_at"])
+        watch["frame_at"] = now
         pose = (len(session.races), world.tick)
         if pose != watch["pose"]:  # the pose drawn before lasted since it was first drawn
             watch["still"] = max(watch["still"], now - watch["since"])
@@ -106,7 +109,9 @@ def window_run(brain: str, seed: int, n: int, speed, tracks, runs: Path) -> dict
     ticks = race.ticks_run  # (the pose drawn last lasted until now)
     watch["still"] = max(watch["still"], time.perf_counter() - watch["since"])
     settle = time.perf_counter()
-    press(app, key.S)  # saves: the owed updates first
+    press(app, key.S)  # saves once the owed updates are done, frame by frame
+    while race.pending:
+        frames += app.run_frames(frames=1, real_time=True, on_frame=on_frame)["frames"]
     settle = time.perf_counter() - settle
     run_dir = race.run_dir
     assert run_dir is not None and (run_dir / "model.pt").is_file(), race.message
@@ -120,6 +125,7 @@ def window_run(brain: str, seed: int, n: int, speed, tracks, runs: Path) -> dict
             "frames": frames, "fps": round(frames / wall, 1),
             "real_time_factor": round(ticks * TICK / wall, 2),
             "longest_still_s": round(watch["still"], 3), "max_owed_episodes": watch["owed"],
+            "longest_frame_s": round(watch["longest_frame"], 3),
             "owed_at_marks": [m["owed"] for m in marks], "save_s": round(settle, 2),
             "scores_every_10": scores, "best": max(scores), "final": final,
             "load_1min": round(os.getloadavg()[0], 2), "run_dir": str(run_dir)}
