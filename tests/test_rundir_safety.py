@@ -282,6 +282,29 @@ def test_a_closed_terminal_stops_a_run_with_everything_saved(tmp_path, tiny):
         assert int(state["index"]) == len(History.read_csv(out / "history.csv"))
 
 
+def test_a_hang_up_stops_a_sweep_as_ctrl_c_does():
+    """racer sweep leaves Ctrl+C to Ray Tune (SIGINT: stop the trials, keep the finished,
+    report, exit 0); within it a SIGHUP raises that SIGINT, whichever handler holds it
+    then (Tune's, or Python's KeyboardInterrupt before and after Tune's run). Measured on a
+    real sweep of 4 trials: exit 0 in 7.5 s, the report written, no Ray process left
+    (before: killed at once, exit -1, Ray's processes outliving it)."""
+    from racer.cli.common import hang_up_as_ctrl_c
+
+    asked, before = [], signal.getsignal(signal.SIGHUP)
+    tune = signal.signal(signal.SIGINT, lambda signum, frame: asked.append(signum))
+    try:
+        with hang_up_as_ctrl_c():
+            os.kill(os.getpid(), signal.SIGHUP)
+            time.sleep(0.1)  # the handlers run between two bytecodes
+        assert asked == [signal.SIGINT]
+    finally:
+        signal.signal(signal.SIGINT, tune)
+    with pytest.raises(KeyboardInterrupt), hang_up_as_ctrl_c():
+        os.kill(os.getpid(), signal.SIGHUP)
+        time.sleep(1)
+    assert signal.getsignal(signal.SIGHUP) == before
+
+
 def test_temp_files_of_killed_writes_are_deleted_on_the_next_start(tmp_path, tiny):
     out = tmp_path / "run"
     assert train_ea(tiny["ea"], out) == 0

@@ -1,10 +1,13 @@
 """What several sub-commands share: the --brain option, checks of counts and seeds, loading
-a model, printing a result."""
+a model, printing a result, a hang-up (SIGHUP) survived."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from racer.errors import RacerError
 
@@ -76,3 +79,42 @@ def report(result: dict, as_json: bool) -> None:
             shown = f"{len(value)}" + (f" (maxima {', '.join(str(r['max']) for r in value)})"
                                        if value and isinstance(value[0], dict) else "")
         print(f"{key:<{width}}  {shown}")
+
+
+def off_the_terminal() -> None:
+    """Point stdout and stderr at /dev/null where they are a terminal (a character device):
+    after a hang-up (a closed terminal or ssh session, SIGHUP) every write to it fails
+    with EIO, and the run must still save, draw and print its end. A file or a pipe stays
+    (the log of ``racer train > log 2>&1``)."""
+    import os
+    import stat
+
+    for fd in (1, 2):  # what Python has buffered for them goes to /dev/null too
+        try:
+            if stat.S_ISCHR(os.fstat(fd).st_mode):
+                null = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(null, fd)
+                os.close(null)
+        except OSError:  # already closed: nothing to write to
+            pass
+
+
+@contextmanager
+def hang_up_as_ctrl_c() -> Iterator[None]:
+    """Within: SIGHUP (a closed terminal or ssh session) does what Ctrl+C does, for a
+    command whose Ctrl+C another library handles (Ray Tune stops a sweep gracefully on
+    SIGINT): the terminal's streams go to /dev/null, then SIGINT is raised."""
+    hangup = getattr(signal, "SIGHUP", None)
+    if hangup is None:  # Windows
+        yield
+        return
+
+    def on_hangup(signum, frame):
+        off_the_terminal()
+        signal.raise_signal(signal.SIGINT)
+
+    previous = signal.signal(hangup, on_hangup)
+    try:
+        yield
+    finally:
+        signal.signal(hangup, previous)

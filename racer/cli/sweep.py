@@ -7,7 +7,7 @@ import argparse
 import json
 import sys
 
-from racer.cli.common import PathArgument, positive
+from racer.cli.common import PathArgument, hang_up_as_ctrl_c, positive
 from racer.errors import RacerError
 
 FAILED_TRIALS = 1
@@ -22,7 +22,8 @@ def add_parser(sub) -> None:
                            "racer train run (DIR/runs/) and racer eval of its model, on Ray "
                            "Tune: a local Ray cluster of this machine's cores, or an existing "
                            "one with --address. Writes DIR/summary.csv, summary.md and "
-                           "curves.png. Ctrl+C stops with the finished trials kept; --resume "
+                           "curves.png. Ctrl+C (or SIGHUP: a closed terminal) stops with the "
+                           "finished trials kept; --resume "
                            "continues, running failed trials again. Exit status 1 when trials "
                            "failed (each named, the others reported), 2 for a spec, --address "
                            "or DIR that cannot run, before Ray starts.")
@@ -56,9 +57,10 @@ def run(args: argparse.Namespace) -> int:
     except ImportError as error:
         raise RacerError(f"racer sweep needs Ray Tune: pip install 'ray[tune]' ({error})"
                          ) from None
-    summary = run_sweep(spec, read_text(args.spec, "a sweep spec"), Path(args.out),
-                        address=args.address, workers=args.workers, resume=args.resume,
-                        progress=not args.quiet)
+    with hang_up_as_ctrl_c():  # a closed terminal stops it as Ctrl+C does, gracefully
+        summary = run_sweep(spec, read_text(args.spec, "a sweep spec"), Path(args.out),
+                            address=args.address, workers=args.workers, resume=args.resume,
+                            progress=not args.quiet)
     if args.json:
         print(json.dumps(summary))
     else:

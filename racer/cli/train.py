@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from racer.cli.common import PathArgument, brain_argument, cars, positive, seed
+from racer.cli.common import PathArgument, brain_argument, cars, off_the_terminal, positive, seed
 from racer.errors import RacerError
 
 
@@ -89,24 +89,6 @@ def run(args: argparse.Namespace) -> int:
         out = default_run_dir(config.run.brain, config.run.seed) if args.out is None else args.out
         run = train.start(config, out, force=args.force)
     return train_loop(run, args.quiet)
-
-
-def off_the_terminal() -> None:
-    """Point stdout and stderr at /dev/null where they are a terminal (a character device):
-    after a hang-up (a closed terminal or ssh session, SIGHUP) every write to it fails
-    with EIO, and the run must still save, draw and print its end. A file or a pipe stays
-    (the log of ``racer train > log 2>&1``)."""
-    import os
-    import stat
-
-    for fd in (1, 2):  # what Python has buffered for them goes to /dev/null too
-        try:
-            if stat.S_ISCHR(os.fstat(fd).st_mode):
-                null = os.open(os.devnull, os.O_WRONLY)
-                os.dup2(null, fd)
-                os.close(null)
-        except OSError:  # already closed: nothing to write to
-            pass
 
 
 def train_loop(run, quiet: bool) -> int:
