@@ -9,6 +9,7 @@ None in a row).
 
 from __future__ import annotations
 
+import gc
 import numbers
 import os
 import re
@@ -253,6 +254,18 @@ def plot_history(
     """Write a 900 x 600 px PNG: max and mean per row (thin) with their 10-point moving
     averages (thick) and the validation means where there are some; below it, when there is
     a ``wall_s`` column, cumulative wall time."""
+    _draw(history, path, title, x_label)
+    # A figure is a web of reference cycles (figure, canvas, axes, artists) that holds its
+    # 2 MB Agg buffer and font renderings in C memory: refcounting never frees it, and
+    # Python's oldest generation is collected rarely. Without this, the heap grew by 1.5 MB
+    # a redraw: +25 MB over EA generations 100 to 400 of the default preset, 18% of the
+    # peak RSS (docs/memory_check.py). A collection costs about 0.15 s with torch loaded,
+    # once a redraw (at most every 10 s, training/train.py's PLOT_SECONDS).
+    gc.collect()
+
+
+def _draw(history: History, path: str | os.PathLike[str], title: str,
+          x_label: str | None) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
