@@ -299,9 +299,14 @@ def test_a_hang_up_stops_a_sweep_as_ctrl_c_does():
         assert asked == [signal.SIGINT]
     finally:
         signal.signal(signal.SIGINT, tune)
-    with pytest.raises(KeyboardInterrupt), hang_up_as_ctrl_c():
-        os.kill(os.getpid(), signal.SIGHUP)
-        time.sleep(1)
+    # Python's own Ctrl+C (a pytest-xdist worker ignores SIGINT: set it as a command has it)
+    python = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), hang_up_as_ctrl_c():
+            os.kill(os.getpid(), signal.SIGHUP)
+            time.sleep(1)
+    finally:
+        signal.signal(signal.SIGINT, python)
     assert signal.getsignal(signal.SIGHUP) == before
 
 
